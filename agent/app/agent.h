@@ -1,0 +1,95 @@
+#pragma once
+// The agent: the link to the OCUs, the flight modes and the drivers (here the minimal simulation),
+// stepped on one schedule. Time comes from the executor; the agent never reads a clock, so the same
+// world and seed give the same run.
+
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "agent/app/parameters.h"
+#include "agent/control/mode_manager.h"
+#include "agent/link/operator_link.h"
+#include "agent/sim/laser_sim.h"
+#include "agent/sim/vehicle_sim.h"
+#include "agent/sim/world.h"
+#include "shared/protocol/udp_socket.h"
+
+namespace kestrel::agent::app {
+
+struct AgentSetup {
+  std::string world_path;
+  uint64_t seed = 1;
+  bool serve_link = true;             // false: no socket (headless runs)
+  std::string bind_address = "0.0.0.0";
+  protocol::Key key{};
+  protocol::LinkEndpoint::LogFn log;  // where log lines go (stderr by default)
+};
+
+// Figures of a run, for the report.
+struct RunFigures {
+  double duration_s = 0;
+  size_t contacts = 0;
+  double min_obstacle_distance_m = 0;
+  double distance_flown_m = 0;
+  uint64_t scans = 0;
+  uint64_t telemetry_messages = 0;
+};
+
+class Agent : public link::OperatorHandler {
+ public:
+  // Builds the agent; returns nullptr and sets *error when the world, config or socket is bad.
+  static std::unique_ptr<Agent> Create(const AgentSetup& setup, ParamStore params, std::string* error);
+
+  // Runs every tick due up to and including now.
+  void RunUntil(Time now);
+  // Receives waiting datagrams and answers them at once (the real-time executor calls this as
+  // soon as the socket is readable, between ticks).
+  void ServiceLink(Time now);
+  // Time of the next tick.
+  Time next_tick() const { return next_tick_; }
+  Duration tick_period() const { return tick_period_; }
+  // The socket, when serving the link (for the executor to wait on).
+  const protocol::UdpSocket* socket() const { return socket_.get(); }
+
+  drivers::VehicleState vehicle_state() const { return vehicle_->State(); }
+  protocol::FlightMode mode() const { return modes_->mode(); }
+  const sim::VehicleSim& vehicle() const { return *vehicle_; }
+  const link::OperatorLink& operator_link() const { return *link_; }
+  const ParamStore& params() const { return params_; }
+  RunFigures figures() const;
+
+  // OperatorHandler.
+  std::string ExecuteCommand(const protocol::Command& command, Time now) override;
+  std::string SetParam(const std::string& name, double value) override;
+  std::vector<protocol::ParamInfo> DescribeParams(const std::string& name) override;
+  void OnControllerLost(Time now) override;
+
+ private:
+  Agent(const AgentSetup& setup, ParamStore params);
+  void Tick(Time now);
+  void PublishScan(const drivers::RangeScan& scan, Time now);
+  void PublishTelemetry(Time now);
+  void ForwardModeEvents(Time now);
+  control::ModeOptions ModeOptionsFromParams() const;
+
+  AgentSetup setup_;
+  ParamStore params_;
+  sim::World world_;
+  std::unique_ptr<sim::VehicleSim> vehicle_;
+  std::unique_ptr<sim::LaserSim> laser_;
+  std::unique_ptr<control::ModeManager> modes_;
+  std::unique_ptr<protocol::UdpSocket> socket_;
+  std::unique_ptr<link::OperatorLink> link_;
+  Duration tick_period_{};
+  Duration laser_period_{};
+  Duration telemetry_period_{};
+  Time next_tick_{};
+  Time next_laser_{};
+  Time next_telemetry_{};
+  Time last_tick_{};
+  uint64_t scans_ = 0;
+  uint64_t telemetry_messages_ = 0;
+};
+
+}  // namespace kestrel::agent::app

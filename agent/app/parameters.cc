@@ -1,0 +1,175 @@
+#include "agent/app/parameters.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <iostream>
+#include <sstream>
+
+namespace kestrel::agent::app {
+namespace {
+
+using protocol::ParamType;
+
+ParamSpec D(std::string name, double def, double min, double max, std::string unit, std::string desc,
+            bool in_flight = true) {
+  return ParamSpec{std::move(name), ParamType::kDouble, def, min, max, std::move(unit), std::move(desc), in_flight};
+}
+ParamSpec I(std::string name, double def, double min, double max, std::string unit, std::string desc,
+            bool in_flight = true) {
+  return ParamSpec{std::move(name), ParamType::kInt, def, min, max, std::move(unit), std::move(desc), in_flight};
+}
+
+std::string FormatNumber(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
+void Flatten(const YAML::Node& node, const std::string& prefix,
+             std::vector<std::pair<std::string, YAML::Node>>* leaves) {
+  for (const auto& kv : node) {
+    const std::string key = prefix.empty() ? kv.first.as<std::string>() : prefix + "." + kv.first.as<std::string>();
+    if (kv.second.IsMap()) {
+      Flatten(kv.second, key, leaves);
+    } else {
+      leaves->emplace_back(key, kv.second);
+    }
+  }
+}
+
+}  // namespace
+
+const std::vector<ParamSpec>& AgentParamSpecs() {
+  static const std::vector<ParamSpec> kSpecs = {
+      I("link.port", 47800, 1, 65535, "", "UDP port the agent listens on", false),
+      I("link.max_datagram_bytes", 1200, 256, 65000, "B", "largest datagram sent; bigger messages are fragmented", false),
+      D("link.heartbeat_period_s", 0.1, 0.01, 1.0, "s", "period of heartbeats to every OCU", false),
+      D("link.degraded_after_s", 0.3, 0.05, 10.0, "s", "silence after which the link is DEGRADED", false),
+      D("link.lost_after_s", 1.0, 0.1, 30.0, "s", "silence after which the link is LOST and the vehicle holds", false),
+      D("link.degraded_loss_percent", 20, 1, 100, "%", "datagram loss over one second that makes the link DEGRADED", false),
+      D("telemetry.rate_hz", 20, 1, 100, "Hz", "rate of Telemetry messages to every OCU", false),
+      I("telemetry.scan_decimation", 1, 1, 40, "", "send every Nth laser scan to the OCUs", true),
+      D("control.deadman_s", 0.5, 0.1, 5.0, "s", "a velocity command older than this expires and the vehicle holds"),
+      D("control.max_speed_mps", 1.0, 0.05, 3.0, "m/s", "largest horizontal speed the operator may command"),
+      D("control.max_climb_mps", 0.5, 0.05, 2.0, "m/s", "largest vertical speed the operator may command"),
+      D("control.max_yaw_rate_radps", 1.0, 0.05, 3.0, "rad/s", "largest yaw rate the operator may command"),
+      D("control.hold_gain_per_s", 1.0, 0.1, 5.0, "1/s", "position-hold gain: commanded speed per metre of error"),
+      D("control.takeoff_altitude_m", 1.0, 0.3, 5.0, "m", "altitude reached by the takeoff command"),
+      D("sim.physics_rate_hz", 200, 50, 2000, "Hz", "integration rate of the simulated vehicle", false),
+      D("sim.velocity_time_constant_s", 0.3, 0.01, 5.0, "s", "first-order response of the simulated vehicle to a velocity setpoint", false),
+      D("sim.vehicle_radius_m", 0.35, 0.05, 2.0, "m", "radius of the simulated vehicle for contacts", false),
+      D("sim.battery_endurance_s", 1200, 10, 36000, "s", "flight time from full to empty battery", false),
+      D("laser.rate_hz", 40, 1, 100, "Hz", "scan rate of the laser range finder", false),
+      I("laser.beams", 1081, 3, 4321, "", "beams per scan", false),
+      D("laser.field_of_view_rad", 4.71238898038469, 0.1, 6.283185307179586, "rad", "angular field of view of one scan (270 deg)", false),
+      D("laser.range_min_m", 0.1, 0.0, 5.0, "m", "shortest range the laser reports", false),
+      D("laser.range_max_m", 30.0, 1.0, 65.0, "m", "longest range the laser reports", false),
+      D("laser.noise_stddev_m", 0.01, 0.0, 0.5, "m", "standard deviation of the simulated range noise", false),
+  };
+  return kSpecs;
+}
+
+ParamStore::ParamStore(const std::vector<ParamSpec>& specs) : specs_(specs) {
+  for (const ParamSpec& s : specs_) values_[s.name] = s.default_value;
+}
+
+const ParamSpec* ParamStore::Find(const std::string& name) const {
+  for (const ParamSpec& s : specs_) {
+    if (s.name == name) return &s;
+  }
+  return nullptr;
+}
+
+std::string ParamStore::Set(const std::string& name, double value, bool at_start) {
+  const ParamSpec* spec = Find(name);
+  if (!spec) return "unknown parameter '" + name + "'";
+  if (!at_start && !spec->settable_in_flight) return name + " is read at start only; change it in the config file";
+  if (!std::isfinite(value)) return name + ": value must be a finite number";
+  if (spec->type == ParamType::kInt && value != std::floor(value)) {
+    return name + ": " + FormatNumber(value) + " is not an integer";
+  }
+  if (spec->type == ParamType::kBool && value != 0 && value != 1) return name + ": must be 0 or 1";
+  if (value < spec->min || value > spec->max) {
+    return name + ": " + FormatNumber(value) + " is outside [" + FormatNumber(spec->min) + ", " +
+           FormatNumber(spec->max) + "]" + (spec->unit.empty() ? "" : " " + spec->unit);
+  }
+  values_[name] = value;
+  return "";
+}
+
+double ParamStore::Get(const std::string& name) const {
+  auto it = values_.find(name);
+  if (it == values_.end()) {
+    std::cerr << "internal error: unknown parameter " << name << "\n";
+    std::abort();
+  }
+  return it->second;
+}
+
+std::string ParamStore::LoadYaml(const std::string& path) {
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::Exception& e) {
+    return path + ": " + e.what();
+  }
+  if (root.IsNull()) return "";
+  if (!root.IsMap()) return path + ": the top level must be a map of sections";
+  std::vector<std::pair<std::string, YAML::Node>> leaves;
+  Flatten(root, "", &leaves);
+  std::string errors;
+  for (const auto& [key, node] : leaves) {
+    const std::string where = path + ":" + std::to_string(node.Mark().line + 1) + ": ";
+    const ParamSpec* spec = Find(key);
+    if (!spec) {
+      std::string allowed;
+      const std::string section = key.substr(0, key.find('.') + 1);
+      for (const ParamSpec& s : specs_) {
+        if (s.name.rfind(section, 0) == 0) allowed += (allowed.empty() ? "" : ", ") + s.name;
+      }
+      errors += where + "unknown key '" + key + "'" +
+                (allowed.empty() ? "" : "; known keys in this section: " + allowed) + "\n";
+      continue;
+    }
+    double value = 0;
+    try {
+      if (!node.IsScalar()) throw YAML::Exception(node.Mark(), "not a scalar");
+      if (spec->type == ParamType::kBool) {
+        value = node.as<bool>() ? 1 : 0;
+      } else {
+        value = node.as<double>();
+      }
+    } catch (const YAML::Exception&) {
+      errors += where + key + " must be a " +
+                (spec->type == ParamType::kBool ? "boolean" : spec->type == ParamType::kInt ? "integer" : "number") +
+                " in [" + FormatNumber(spec->min) + ", " + FormatNumber(spec->max) + "]\n";
+      continue;
+    }
+    const std::string problem = Set(key, value, /*at_start=*/true);
+    if (!problem.empty()) errors += where + problem + "\n";
+  }
+  if (!errors.empty()) errors.pop_back();
+  return errors;
+}
+
+std::vector<protocol::ParamInfo> ParamStore::Describe(const std::string& name) const {
+  std::vector<protocol::ParamInfo> out;
+  for (const ParamSpec& s : specs_) {
+    if (!name.empty() && s.name != name) continue;
+    protocol::ParamInfo p;
+    p.name = s.name;
+    p.type = s.type;
+    p.value = values_.at(s.name);
+    p.min = s.min;
+    p.max = s.max;
+    p.unit = s.unit;
+    p.description = s.description;
+    p.settable_in_flight = s.settable_in_flight ? 1 : 0;
+    out.push_back(std::move(p));
+  }
+  return out;
+}
+
+}  // namespace kestrel::agent::app

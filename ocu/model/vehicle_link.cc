@@ -1,0 +1,139 @@
+#include "ocu/model/vehicle_link.h"
+
+namespace kestrel::ocu::model {
+namespace {
+
+constexpr int kVelocitySupersedeKey = 1;
+
+protocol::EndpointOptions OcuEndpointOptions(protocol::EndpointOptions o) {
+  o.direction = protocol::Direction::kOcuToAgent;
+  return o;
+}
+
+// Adapts a request callback to one that sees the CommandAck, if the answer was one.
+protocol::LinkEndpoint::ResponseFn ToResponseFn(VehicleLink::AckFn done) {
+  if (!done) return nullptr;
+  return [done = std::move(done)](protocol::RequestOutcome outcome, const protocol::Message* m) {
+    const protocol::CommandAck* ack = m ? std::get_if<protocol::CommandAck>(m) : nullptr;
+    done(outcome, ack);
+  };
+}
+
+}  // namespace
+
+VehicleLink::VehicleLink(const VehicleLinkOptions& options, const protocol::Key& key,
+                         protocol::LinkEndpoint::LogFn log)
+    : options_(options),
+      socket_(options.bind_address, options.bind_port),
+      endpoint_(OcuEndpointOptions(options.endpoint), key,
+                [this](const protocol::PeerAddress& to, const std::vector<uint8_t>& d) {
+                  socket_.SendTo(to, d);
+                },
+                std::move(log)) {
+  endpoint_.AddPeer(options_.agent, Time{0});
+}
+
+const protocol::PeerStatus& VehicleLink::status() const {
+  return *endpoint_.Status(options_.agent);  // the agent is added in the constructor, never forgotten
+}
+
+PollChanges VehicleLink::Poll(Time now) {
+  PollChanges changes;
+  if (!socket_.ok()) return changes;
+  while (auto d = socket_.Receive()) {
+    endpoint_.OnDatagram(d->from, d->data.data(), d->data.size(), now);
+  }
+  endpoint_.Update(now);
+  for (protocol::ReceivedMessage& r : endpoint_.TakeReceived()) {
+    if (r.from != options_.agent) continue;  // only our agent's messages matter; others are logged by the endpoint
+    if (auto* t = std::get_if<protocol::Telemetry>(&r.message)) {
+      telemetry_ = *t;
+      ++telemetry_received_;
+      changes.telemetry = true;
+    } else if (auto* s = std::get_if<protocol::LaserScan>(&r.message)) {
+      if (!scan_ || s->scan_id != scan_->scan_id) ++scans_received_;
+      scan_ = std::move(*s);
+      changes.scan = true;
+    } else if (auto* e = std::get_if<protocol::Event>(&r.message)) {
+      protocol::CommandAck ack;
+      ack.result = protocol::AckResult::kAccepted;
+      endpoint_.Respond(r.from, e->command_id, ack, now);
+      events_.push_back(*e);
+      ++events_received_;
+      while (events_.size() > options_.max_events) events_.pop_front();
+      changes.events = true;
+    } else if (auto* c = std::get_if<protocol::Command>(&r.message)) {
+      protocol::CommandAck ack;  // an OCU takes no commands
+      ack.result = protocol::AckResult::kRefused;
+      ack.reason = "the OCU does not accept commands";
+      endpoint_.Respond(r.from, c->command_id, ack, now);
+    }
+  }
+  if (params_changed_) {
+    changes.params = true;
+    params_changed_ = false;
+  }
+  return changes;
+}
+
+void VehicleLink::SendVelocity(float forward_mps, float left_mps, float up_mps, float yaw_rate_radps,
+                               Time now, AckFn done) {
+  protocol::Command c;
+  c.type = protocol::CommandType::kVelocity;
+  c.velocity_mps[0] = forward_mps;
+  c.velocity_mps[1] = left_mps;
+  c.velocity_mps[2] = up_mps;
+  c.yaw_rate_radps = yaw_rate_radps;
+  endpoint_.SendRequest(options_.agent, c, now, ToResponseFn(std::move(done)), kVelocitySupersedeKey);
+}
+
+void VehicleLink::SendCommand(protocol::Command command, Time now, AckFn done) {
+  // Any other command overrides a pending velocity setpoint: a retried old velocity must not
+  // arrive after a hold.
+  endpoint_.SendRequest(options_.agent, command, now, ToResponseFn(std::move(done)),
+                        command.type == protocol::CommandType::kVelocity ? kVelocitySupersedeKey : -1);
+}
+
+void VehicleLink::TakeControl(Time now, AckFn done) {
+  protocol::Command c;
+  c.type = protocol::CommandType::kTakeControl;
+  SendCommand(c, now, std::move(done));
+}
+
+void VehicleLink::ReleaseControl(Time now, AckFn done) {
+  protocol::Command c;
+  c.type = protocol::CommandType::kReleaseControl;
+  SendCommand(c, now, std::move(done));
+}
+
+void VehicleLink::RequestParams(Time now) {
+  protocol::ParamGet get;
+  endpoint_.SendRequest(options_.agent, get, now,
+                        [this](protocol::RequestOutcome outcome, const protocol::Message* m) {
+                          if (outcome != protocol::RequestOutcome::kAnswered || !m) return;
+                          if (const auto* list = std::get_if<protocol::ParamList>(m)) {
+                            for (const protocol::ParamInfo& p : list->params) params_[p.name] = p;
+                            params_changed_ = true;
+                          }
+                        });
+}
+
+void VehicleLink::SetParam(const std::string& name, double value, Time now, AckFn done) {
+  protocol::ParamSet set;
+  set.name = name;
+  set.value = value;
+  endpoint_.SendRequest(
+      options_.agent, set, now,
+      [this, name, value, done = std::move(done)](protocol::RequestOutcome outcome,
+                                                  const protocol::Message* m) {
+        const protocol::CommandAck* ack = m ? std::get_if<protocol::CommandAck>(m) : nullptr;
+        if (ack && ack->result == protocol::AckResult::kAccepted) {
+          auto it = params_.find(name);
+          if (it != params_.end()) it->second.value = value;
+          params_changed_ = true;
+        }
+        if (done) done(outcome, ack);
+      });
+}
+
+}  // namespace kestrel::ocu::model

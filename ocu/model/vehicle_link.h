@@ -1,0 +1,89 @@
+#pragma once
+// The OCU's side of the link to one agent, free of Qt so that end-to-end tests drive it in sim time:
+// a UDP socket and a LinkEndpoint, the latest vehicle state, the events, the parameters and the
+// control lease. The Qt models (link_client.h) wrap it for the widgets.
+
+#include <deque>
+#include <functional>
+#include <map>
+#include <optional>
+#include <string>
+
+#include "shared/protocol/link_endpoint.h"
+#include "shared/protocol/udp_socket.h"
+
+namespace kestrel::ocu::model {
+
+struct VehicleLinkOptions {
+  protocol::PeerAddress agent;            // where the agent listens
+  std::string bind_address = "0.0.0.0";
+  uint16_t bind_port = 0;                 // 0: any free port
+  protocol::EndpointOptions endpoint;     // direction is forced to OCU-to-agent
+  size_t max_events = 500;                // events kept for the log
+};
+
+// What changed during one Poll.
+struct PollChanges {
+  bool telemetry = false;
+  bool scan = false;
+  bool events = false;
+  bool params = false;
+};
+
+class VehicleLink {
+ public:
+  using AckFn = std::function<void(protocol::RequestOutcome, const protocol::CommandAck*)>;
+
+  VehicleLink(const VehicleLinkOptions& options, const protocol::Key& key,
+              protocol::LinkEndpoint::LogFn log);
+
+  // True when the socket is bound; error() says why not.
+  bool ok() const { return socket_.ok(); }
+  const std::string& error() const { return socket_.error(); }
+  uint16_t local_port() const { return socket_.port(); }
+
+  // Receives every waiting datagram, runs the link's timers and updates the vehicle state.
+  PollChanges Poll(Time now);
+
+  // Sends a body-frame velocity setpoint (latest wins: an unanswered older one is not retried).
+  void SendVelocity(float forward_mps, float left_mps, float up_mps, float yaw_rate_radps, Time now,
+                    AckFn done = nullptr);
+  // Sends a command of any type (hold, takeoff, land, take/release control, ...).
+  void SendCommand(protocol::Command command, Time now, AckFn done = nullptr);
+  void TakeControl(Time now, AckFn done = nullptr);
+  void ReleaseControl(Time now, AckFn done = nullptr);
+  // Asks for every parameter; the answer fills params().
+  void RequestParams(Time now);
+  // Sets one parameter; done tells whether the agent accepted it (and why not).
+  void SetParam(const std::string& name, double value, Time now, AckFn done = nullptr);
+
+  const std::optional<protocol::Telemetry>& telemetry() const { return telemetry_; }
+  const std::optional<protocol::LaserScan>& scan() const { return scan_; }
+  const std::deque<protocol::Event>& events() const { return events_; }
+  const std::map<std::string, protocol::ParamInfo>& params() const { return params_; }
+  // The link to the agent as this OCU sees it.
+  const protocol::PeerStatus& status() const;
+  protocol::LinkState state() const { return status().state; }
+  // True when the agent's heartbeats say this OCU holds the control lease.
+  bool has_control() const { return status().peer_says_we_have_control; }
+  uint64_t scans_received() const { return scans_received_; }
+  uint64_t telemetry_received() const { return telemetry_received_; }
+  // Events received since construction, including ones already dropped from events().
+  uint64_t events_received() const { return events_received_; }
+  const protocol::LinkEndpoint& endpoint() const { return endpoint_; }
+
+ private:
+  const VehicleLinkOptions options_;
+  protocol::UdpSocket socket_;
+  protocol::LinkEndpoint endpoint_;
+  std::optional<protocol::Telemetry> telemetry_;
+  std::optional<protocol::LaserScan> scan_;
+  std::deque<protocol::Event> events_;
+  std::map<std::string, protocol::ParamInfo> params_;
+  bool params_changed_ = false;
+  uint64_t scans_received_ = 0;
+  uint64_t telemetry_received_ = 0;
+  uint64_t events_received_ = 0;
+};
+
+}  // namespace kestrel::ocu::model

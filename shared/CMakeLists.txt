@@ -1,0 +1,5 @@
+add_subdirectory(geometry)
+add_subdirectory(protocol)
+if(KESTREL_BUILD_TESTS)
+  add_subdirectory(testing)
+endif()

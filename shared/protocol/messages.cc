@@ -1,0 +1,77 @@
+#include "shared/protocol/messages.h"
+
+#include <cmath>
+
+namespace kestrel::protocol {
+
+const char* ToString(FlightMode m) {
+  switch (m) {
+    case FlightMode::kLanded: return "landed";
+    case FlightMode::kHold: return "hold";
+    case FlightMode::kVelocity: return "velocity";
+    case FlightMode::kTakingOff: return "taking off";
+    case FlightMode::kLanding: return "landing";
+  }
+  return "unknown";
+}
+
+const char* ToString(LinkState s) {
+  switch (s) {
+    case LinkState::kConnecting: return "CONNECTING";
+    case LinkState::kUp: return "UP";
+    case LinkState::kDegraded: return "DEGRADED";
+    case LinkState::kLost: return "LOST";
+  }
+  return "unknown";
+}
+
+const char* ToString(CommandType t) {
+  switch (t) {
+    case CommandType::kVelocity: return "velocity";
+    case CommandType::kHold: return "hold";
+    case CommandType::kTakeoff: return "takeoff";
+    case CommandType::kLand: return "land";
+    case CommandType::kSetMode: return "set mode";
+    case CommandType::kTakeControl: return "take control";
+    case CommandType::kReleaseControl: return "release control";
+  }
+  return "unknown";
+}
+
+const char* ToString(AckResult r) {
+  switch (r) {
+    case AckResult::kAccepted: return "accepted";
+    case AckResult::kRefused: return "refused";
+    case AckResult::kFailed: return "failed";
+  }
+  return "unknown";
+}
+
+const char* ToString(Severity s) {
+  switch (s) {
+    case Severity::kDebug: return "debug";
+    case Severity::kInfo: return "info";
+    case Severity::kWarning: return "warning";
+    case Severity::kError: return "error";
+    case Severity::kCritical: return "critical";
+  }
+  return "unknown";
+}
+
+uint16_t LaserScan::EncodeRange(float range_m, float range_max_m) {
+  if (!(range_m > 0)) return kNoReturn;  // NaN, zero, negative
+  if (range_m > range_max_m || std::isinf(range_m)) return kBeyondRange;
+  const float mm = std::round(range_m * 1000.0f);
+  if (mm >= kMaxValidMm) return kBeyondRange;
+  if (mm < 1) return kNoReturn;
+  return static_cast<uint16_t>(mm);
+}
+
+std::optional<float> LaserScan::RangeMeters(size_t i) const {
+  if (i >= ranges_mm.size()) return std::nullopt;
+  const uint16_t v = ranges_mm[i];
+  if (v == kNoReturn || v == kBeyondRange) return std::nullopt;
+  return static_cast<float>(v) * 0.001f;
+}
+
+}  // namespace kestrel::protocol

@@ -1,0 +1,212 @@
+#pragma once
+// The structs of every message on the link. Each lists its fields once in Fields(); the catalog
+// (catalog.h) gives each its id and channel. Units are in the field names; times are microseconds
+// on the sender's clock.
+
+#include <cstdint>
+#include <limits>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace kestrel::protocol {
+
+// Flight modes as the agent reports and accepts them.
+enum class FlightMode : uint8_t { kLanded = 0, kHold = 1, kVelocity = 2, kTakingOff = 3, kLanding = 4 };
+inline bool IsValid(FlightMode m) { return static_cast<uint8_t>(m) <= 4; }
+const char* ToString(FlightMode m);
+
+// Link states, CONNECTING until the first valid datagram.
+enum class LinkState : uint8_t { kConnecting = 0, kUp = 1, kDegraded = 2, kLost = 3 };
+inline bool IsValid(LinkState s) { return static_cast<uint8_t>(s) <= 3; }
+const char* ToString(LinkState s);
+
+// Sent by each side at 10 Hz; the echo fields let the peer measure the round trip.
+struct Heartbeat {
+  uint64_t sender_time_us = 0;       // sender's clock when sent
+  uint64_t echo_time_us = 0;         // sender_time_us of the last heartbeat received from the peer
+  uint32_t echo_hold_us = 0;         // how long that heartbeat was held before this echo
+  uint8_t has_control = 0;           // agent to OCU: 1 when this OCU holds the control lease
+
+  template <class S, class F>
+  static void Fields(S& s, F& f) {
+    f(s.sender_time_us); f(s.echo_time_us); f(s.echo_hold_us); f(s.has_control);
+  }
+};
+
+// One side's view of the link to its peer, sent at 1 Hz.
+struct LinkStats {
+  LinkState state = LinkState::kConnecting;
+  float rtt_ms = 0;                  // smoothed round-trip time
+  float loss_percent = 0;            // datagrams lost over the last second, from sequence gaps
+  float rx_bytes_per_s[3] = {0, 0, 0};  // per channel: control, telemetry, bulk
+  float tx_bytes_per_s[3] = {0, 0, 0};
+  uint32_t rejected_datagrams = 0;   // total rejected since the session began, all reasons
+
+  template <class S, class F>
+  static void Fields(S& s, F& f) {
+    f(s.state); f(s.rtt_ms); f(s.loss_percent); f(s.rx_bytes_per_s); f(s.tx_bytes_per_s);
+    f(s.rejected_datagrams);
+  }
+};
+
+// The vehicle's state, sent by the agent at the telemetry rate (20 Hz by default).
+struct Telemetry {
+  uint64_t time_us = 0;              // vehicle time of the estimate
+  float position_m[3] = {0, 0, 0};   // world frame x, y, z
+  float velocity_mps[3] = {0, 0, 0}; // world frame
+  float attitude_rad[3] = {0, 0, 0}; // roll, pitch, yaw
+  float altitude_m = 0;              // above the ground below the vehicle
+  FlightMode mode = FlightMode::kLanded;
+  float battery_v = 0;
+  float battery_percent = 0;
+  uint64_t last_command_time_us = 0; // vehicle time of the last accepted operator command
+
+  template <class S, class F>
+  static void Fields(S& s, F& f) {
+    f(s.time_us); f(s.position_m); f(s.velocity_mps); f(s.attitude_rad); f(s.altitude_m);
+    f(s.mode); f(s.battery_v); f(s.battery_percent); f(s.last_command_time_us);
+  }
+};
+
+// One planar laser scan. Ranges are millimetres; two codes mark beams without a usable range.
+struct LaserScan {
+  static constexpr uint16_t kNoReturn = 0;        // no echo, NaN, or rejected reading
+  static constexpr uint16_t kBeyondRange = 0xFFFF;  // farther than range_max_m
+  static constexpr uint16_t kMaxValidMm = 0xFFFE;
+
+  uint64_t time_us = 0;              // vehicle time of the first beam
+  uint32_t scan_id = 0;
+  float angle_min_rad = 0;           // bearing of beam 0, counter-clockwise from the vehicle's x axis
+  float angle_increment_rad = 0;
+  float range_min_m = 0;
+  float range_max_m = 0;
+  std::vector<uint16_t> ranges_mm;
+
+  // Encodes a range in metres, mapping NaN and non-positive to kNoReturn and far ranges to kBeyondRange.
+  static uint16_t EncodeRange(float range_m, float range_max_m);
+  // Returns beam i's range in metres, or nothing when the beam has no usable range.
+  std::optional<float> RangeMeters(size_t i) const;
+
+  template <class S, class F>
+  static void Fields(S& s, F& f) {
+    f(s.time_us); f(s.scan_id); f(s.angle_min_rad); f(s.angle_increment_rad); f(s.range_min_m);
+    f(s.range_max_m); f(s.ranges_mm);
+  }
+};
+
+enum class CommandType : uint8_t {
+  kVelocity = 0,       // body-frame velocity setpoint; expires after the deadman time
+  kHold = 1,
+  kTakeoff = 2,
+  kLand = 3,
+  kSetMode = 4,
+  kTakeControl = 5,    // ask for the control lease
+  kReleaseControl = 6,
+};
+inline bool IsValid(CommandType t) { return static_cast<uint8_t>(t) <= 6; }
+const char* ToString(CommandType t);
+
+// An operator command; acknowledged by a CommandAck with the same command_id.
+struct Command {
+  uint32_t command_id = 0;           // set by the link, unique per sender session
+  CommandType type = CommandType::kHold;
+  float velocity_mps[3] = {0, 0, 0}; // body frame: forward, left, up
+  float yaw_rate_radps = 0;          // counter-clockwise
+  FlightMode mode = FlightMode::kHold;  // for kSetMode
+
+  template <class S, class F>
+  static void Fields(S& s, F& f) {
+    f(s.command_id); f(s.type); f(s.velocity_mps); f(s.yaw_rate_radps); f(s.mode);
+  }
+};
+
+enum class AckResult : uint8_t { kAccepted = 0, kRefused = 1, kFailed = 2 };
+inline bool IsValid(AckResult r) { return static_cast<uint8_t>(r) <= 2; }
+const char* ToString(AckResult r);
+
+// The answer to a request (Command, Event, ParamSet), with the reason when not accepted.
+struct CommandAck {
+  uint32_t command_id = 0;
+  AckResult result = AckResult::kAccepted;
+  std::string reason;
+
+  template <class S, class F>
+  static void Fields(S& s, F& f) {
+    f(s.command_id); f(s.result); f(s.reason);
+  }
+};
+
+enum class Severity : uint8_t { kDebug = 0, kInfo = 1, kWarning = 2, kError = 3, kCritical = 4 };
+inline bool IsValid(Severity s) { return static_cast<uint8_t>(s) <= 4; }
+const char* ToString(Severity s);
+
+// Something the operator should know about; delivered reliably (acknowledged by the OCU).
+struct Event {
+  uint32_t command_id = 0;           // request id, set by the link
+  uint64_t time_us = 0;
+  Severity severity = Severity::kInfo;
+  std::string text;
+
+  template <class S, class F>
+  static void Fields(S& s, F& f) {
+    f(s.command_id); f(s.time_us); f(s.severity); f(s.text);
+  }
+};
+
+// Asks for one parameter by name, or all when name is empty; answered by a ParamList.
+struct ParamGet {
+  uint32_t command_id = 0;
+  std::string name;
+
+  template <class S, class F>
+  static void Fields(S& s, F& f) {
+    f(s.command_id); f(s.name);
+  }
+};
+
+enum class ParamType : uint8_t { kDouble = 0, kInt = 1, kBool = 2 };
+inline bool IsValid(ParamType t) { return static_cast<uint8_t>(t) <= 2; }
+
+// A parameter as the agent describes it: its value, its range, its unit and what it does.
+struct ParamInfo {
+  std::string name;
+  ParamType type = ParamType::kDouble;
+  double value = 0;
+  double min = 0;
+  double max = 0;
+  std::string unit;
+  std::string description;
+  uint8_t settable_in_flight = 1;
+
+  template <class S, class F>
+  static void Fields(S& s, F& f) {
+    f(s.name); f(s.type); f(s.value); f(s.min); f(s.max); f(s.unit); f(s.description);
+    f(s.settable_in_flight);
+  }
+};
+
+// The answer to ParamGet.
+struct ParamList {
+  uint32_t command_id = 0;           // the ParamGet's id
+  std::vector<ParamInfo> params;
+
+  template <class S, class F>
+  static void Fields(S& s, F& f) {
+    f(s.command_id); f(s.params);
+  }
+};
+
+// Sets one parameter; answered by a CommandAck (refused with the allowed range when out of it).
+struct ParamSet {
+  uint32_t command_id = 0;
+  std::string name;
+  double value = 0;
+
+  template <class S, class F>
+  static void Fields(S& s, F& f) {
+    f(s.command_id); f(s.name); f(s.value);
+  }
+};
+
+}  // namespace kestrel::protocol
