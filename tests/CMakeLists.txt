@@ -1,1 +1,16 @@
+# Cross-component tests: end to end over loopback, GUI under Xvfb; benchmarks.
+if(TARGET kestrel_ocu_link)
+  kestrel_test(e2e_link_test SOURCES e2e_link_test.cc LIBS kestrel_agent_core kestrel_ocu_link)
+endif()
 
+# The agent binary end to end: a headless lockstep run writes its report, twice identically.
+add_test(NAME agent_headless_report
+         COMMAND ${CMAKE_COMMAND} -DAGENT=$<TARGET_FILE:kestrel-agent> -DWORK=${CMAKE_CURRENT_BINARY_DIR}
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/agent_headless_report.cmake)
+
+# kestrel-bench: Google Benchmark, JSON with --benchmark_format=json. Not part of the test run.
+if(TARGET kestrel_ocu_link)
+  add_executable(kestrel-bench bench/protocol_bench.cc bench/loopback_command_bench.cc)
+  target_compile_definitions(kestrel-bench PRIVATE KESTREL_SOURCE_DIR_DEFAULT="${PROJECT_SOURCE_DIR}")
+  target_link_libraries(kestrel-bench PRIVATE kestrel_agent_core kestrel_ocu_link benchmark::benchmark benchmark::benchmark_main)
+endif()

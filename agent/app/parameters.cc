@@ -43,7 +43,7 @@ void Flatten(const YAML::Node& node, const std::string& prefix,
 
 const std::vector<ParamSpec>& AgentParamSpecs() {
   static const std::vector<ParamSpec> kSpecs = {
-      I("link.port", 47800, 1, 65535, "", "UDP port the agent listens on", false),
+      I("link.port", 47800, 0, 65535, "", "UDP port the agent listens on (0: any free port)", false),
       I("link.max_datagram_bytes", 1200, 256, 65000, "B", "largest datagram sent; bigger messages are fragmented", false),
       D("link.heartbeat_period_s", 0.1, 0.01, 1.0, "s", "period of heartbeats to every OCU", false),
       D("link.degraded_after_s", 0.3, 0.05, 10.0, "s", "silence after which the link is DEGRADED", false),
@@ -142,8 +142,8 @@ std::string ParamStore::LoadYaml(const std::string& path) {
         value = node.as<double>();
       }
     } catch (const YAML::Exception&) {
-      errors += where + key + " must be a " +
-                (spec->type == ParamType::kBool ? "boolean" : spec->type == ParamType::kInt ? "integer" : "number") +
+      errors += where + key + " must be " +
+                (spec->type == ParamType::kBool ? "a boolean" : spec->type == ParamType::kInt ? "an integer" : "a number") +
                 " in [" + FormatNumber(spec->min) + ", " + FormatNumber(spec->max) + "]\n";
       continue;
     }

@@ -41,6 +41,8 @@ class VehicleLink {
   bool ok() const { return socket_.ok(); }
   const std::string& error() const { return socket_.error(); }
   uint16_t local_port() const { return socket_.port(); }
+  // Waits up to timeout_ms for a datagram from the network; true when one is waiting.
+  bool WaitReadable(int timeout_ms) const { return socket_.WaitReadable(timeout_ms); }
 
   // Receives every waiting datagram, runs the link's timers and updates the vehicle state.
   PollChanges Poll(Time now);
