@@ -11,7 +11,7 @@ add_library(kestrel_agent_link link/operator_link.cc)
 target_include_directories(kestrel_agent_link PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(kestrel_agent_link PUBLIC kestrel_protocol)
 
-add_library(kestrel_agent_core app/agent.cc app/executors.cc app/parameters.cc app/run_report.cc)
+add_library(kestrel_agent_core app/agent.cc app/executors.cc app/loop_counters.cc app/parameters.cc app/run_report.cc)
 target_include_directories(kestrel_agent_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(kestrel_agent_core PUBLIC KESTREL_RESOURCE_DIR="${PROJECT_SOURCE_DIR}/resources")
 target_link_libraries(kestrel_agent_core PUBLIC kestrel_agent_sim kestrel_agent_control kestrel_agent_link

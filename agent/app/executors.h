@@ -7,6 +7,7 @@
 #include <functional>
 
 #include "agent/app/agent.h"
+#include "agent/app/loop_counters.h"
 
 namespace kestrel::agent::app {
 
@@ -14,7 +15,8 @@ namespace kestrel::agent::app {
 void RunLockstep(Agent& agent, Duration duration, const std::atomic<bool>& stop);
 
 // Runs the agent against the monotonic clock until duration has passed (forever when zero) or
-// stop is set. Agent time starts at 0 when the call starts.
-void RunRealTime(Agent& agent, Duration duration, const std::atomic<bool>& stop);
+// stop is set, on a thread of its own; the calling thread waits. Agent time starts at 0 when the
+// call starts. Returns the loops' performance counters.
+LoopCounters RunRealTime(Agent& agent, Duration duration, const std::atomic<bool>& stop);
 
 }  // namespace kestrel::agent::app

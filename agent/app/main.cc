@@ -157,7 +157,8 @@ int main(int argc, char** argv) {
   } else {
     std::cerr << "kestrel-agent: simulating " << setup.world_path << ", listening on UDP "
               << bind << ":" << agent->socket()->port() << "\n";
-    RunRealTime(*agent, Seconds(duration_s), g_stop);
+    const LoopCounters counters = RunRealTime(*agent, Seconds(duration_s), g_stop);
+    std::cerr << "kestrel-agent: loops: " << counters.Summary() << "\n";
   }
   if (!report_path.empty()) {
     std::ofstream out(report_path);

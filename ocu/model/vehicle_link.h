@@ -41,6 +41,8 @@ class VehicleLink {
   bool ok() const { return socket_.ok(); }
   const std::string& error() const { return socket_.error(); }
   uint16_t local_port() const { return socket_.port(); }
+  // The agent this link talks to.
+  const protocol::PeerAddress& agent() const { return options_.agent; }
   // Waits up to timeout_ms for a datagram from the network; true when one is waiting.
   bool WaitReadable(int timeout_ms) const { return socket_.WaitReadable(timeout_ms); }
 

@@ -74,7 +74,7 @@ void EncodeMessage(const Message& m, std::vector<uint8_t>* out);
 
 // Result of decoding one message payload.
 struct DecodeResult {
-  Message message;                  // monostate on failure
+  Message message = std::monostate{};  // monostate on failure (a bare Message would be a Heartbeat)
   DecodeError error = DecodeError::kNone;
   bool unknown_id = false;
 };

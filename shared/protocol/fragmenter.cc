@@ -87,14 +87,15 @@ std::optional<std::vector<uint8_t>> Reassembler::Add(const Fragment& f, Time now
   }
   auto it = partials_.find(f.object_id);
   if (it == partials_.end()) {
+    // An object that can never fit is refused before it evicts anything.
+    if (f.total_bytes > options_.memory_cap_bytes) {
+      ++stats_.evicted;
+      return std::nullopt;
+    }
     // Make room under the memory cap by dropping the oldest objects first.
     while (!partials_.empty() && buffered_bytes_ + f.total_bytes > options_.memory_cap_bytes) {
       ++stats_.evicted;
       Drop(partials_.begin());
-    }
-    if (f.total_bytes > options_.memory_cap_bytes) {
-      ++stats_.evicted;
-      return std::nullopt;
     }
     Partial p;
     p.message_id = f.message_id;

@@ -8,7 +8,7 @@
 namespace kestrel::protocol {
 namespace {
 
-constexpr size_t kMaxRetiredSessions = 8;
+constexpr size_t kMaxRetiredSessions = 4096;
 constexpr size_t kAnsweredCacheSize = 1024;
 constexpr double kRttSmoothing = 0.2;
 
@@ -62,7 +62,6 @@ struct LinkEndpoint::Peer {
 
   // Receiving side.
   uint32_t rx_session = 0;
-  std::deque<uint32_t> retired_sessions;
   ReplayWindow replay;
   std::unique_ptr<Reassembler> reassembler;
   std::map<uint32_t, Answered> answered;
@@ -105,6 +104,16 @@ LinkEndpoint::Peer& LinkEndpoint::CreatePeer(const PeerAddress& addr, bool added
   return ref;
 }
 
+void LinkEndpoint::RetireSession(uint32_t session_id) {
+  session_addresses_.erase(session_id);
+  if (!retired_sessions_.insert(session_id).second) return;
+  retired_order_.push_back(session_id);
+  if (retired_order_.size() > kMaxRetiredSessions) {
+    retired_sessions_.erase(retired_order_.front());
+    retired_order_.pop_front();
+  }
+}
+
 void LinkEndpoint::AddPeer(const PeerAddress& peer, Time now) {
   if (Peer* p = FindPeer(peer)) {
     p->added_by_user = true;
@@ -133,6 +142,14 @@ void LinkEndpoint::OnDatagram(const PeerAddress& from, const uint8_t* data, size
   std::optional<OpenedDatagram> opened = OpenDatagram(key_, expected_rx_direction_, data, size, &reason);
   if (!opened) return Reject(from, peer, reason, now);
   const DatagramHeader& h = opened->header;
+  // A session belongs to the address it was first heard from, and an ended session stays ended:
+  // a datagram captured and replayed from elsewhere, or after its peer was forgotten, would
+  // otherwise start a fresh replay window.
+  if (retired_sessions_.count(h.session_id)) return Reject(from, peer, RejectReason::kReplay, now);
+  if (auto owner = session_addresses_.find(h.session_id);
+      owner != session_addresses_.end() && owner->second != from) {
+    return Reject(from, peer, RejectReason::kReplay, now);
+  }
 
   if (!peer) {
     if (peers_.size() >= options_.max_peers) {
@@ -145,16 +162,12 @@ void LinkEndpoint::OnDatagram(const PeerAddress& from, const uint8_t* data, size
   }
 
   if (h.session_id != peer->rx_session) {
-    if (std::find(peer->retired_sessions.begin(), peer->retired_sessions.end(), h.session_id) !=
-        peer->retired_sessions.end()) {
-      return Reject(from, peer, RejectReason::kReplay, now);
-    }
     if (peer->rx_session != 0) {
       log_("link: peer " + from.ToString() + " started a new session");
-      peer->retired_sessions.push_back(peer->rx_session);
-      if (peer->retired_sessions.size() > kMaxRetiredSessions) peer->retired_sessions.pop_front();
+      RetireSession(peer->rx_session);
     }
     peer->rx_session = h.session_id;
+    session_addresses_[h.session_id] = from;
     peer->replay = ReplayWindow();
     peer->reassembler = std::make_unique<Reassembler>(options_.reassembly);
     peer->answered.clear();
@@ -417,6 +430,7 @@ void LinkEndpoint::Update(Time now) {
         ToSeconds(now - *peer.status.last_heard) > options_.forget_peer_after_s) {
       log_("link: forgetting peer " + peer.address.ToString());
       for (auto& [id, p] : peer.pending) timed_out.push_back(std::move(p.done));
+      if (peer.rx_session != 0) RetireSession(peer.rx_session);
       it = peers_.erase(it);
       continue;
     }

@@ -11,6 +11,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -137,7 +138,14 @@ class LinkEndpoint {
   const Direction expected_rx_direction_;
   SendFn send_;
   LogFn log_;
+  void RetireSession(uint32_t session_id);
+
   std::map<PeerAddress, std::unique_ptr<Peer>> peers_;
+  // A session belongs to the address it first came from: the same session from elsewhere, or a
+  // session that ended (peer restarted or forgotten), is a replay.
+  std::map<uint32_t, PeerAddress> session_addresses_;
+  std::deque<uint32_t> retired_order_;
+  std::set<uint32_t> retired_sessions_;
   std::vector<ReceivedMessage> received_;
   std::array<uint64_t, kRejectReasonCount> rejected_{};
   std::array<uint64_t, kRejectReasonCount> rejected_since_log_{};

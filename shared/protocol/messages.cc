@@ -62,7 +62,7 @@ uint16_t LaserScan::EncodeRange(float range_m, float range_max_m) {
   if (!(range_m > 0)) return kNoReturn;  // NaN, zero, negative
   if (range_m > range_max_m || std::isinf(range_m)) return kBeyondRange;
   const float mm = std::round(range_m * 1000.0f);
-  if (mm >= kMaxValidMm) return kBeyondRange;
+  if (mm > kMaxValidMm) return kBeyondRange;
   if (mm < 1) return kNoReturn;
   return static_cast<uint16_t>(mm);
 }
