@@ -3,6 +3,8 @@ if(TARGET kestrel_ocu_link)
   kestrel_test(e2e_link_test SOURCES e2e_link_test.cc LIBS kestrel_agent_core kestrel_ocu_link)
 endif()
 
+include(gui.cmake)
+
 # The agent binary end to end: a headless lockstep run writes its report, twice identically.
 add_test(NAME agent_headless_report
          COMMAND ${CMAKE_COMMAND} -DAGENT=$<TARGET_FILE:kestrel-agent> -DWORK=${CMAKE_CURRENT_BINARY_DIR}

@@ -43,6 +43,8 @@ class VehicleLink {
   uint16_t local_port() const { return socket_.port(); }
   // The agent this link talks to.
   const protocol::PeerAddress& agent() const { return options_.agent; }
+  // The socket's file descriptor, for an event loop to watch for readability.
+  int socket_fd() const { return socket_.fd(); }
   // Waits up to timeout_ms for a datagram from the network; true when one is waiting.
   bool WaitReadable(int timeout_ms) const { return socket_.WaitReadable(timeout_ms); }
 

@@ -9,7 +9,7 @@ namespace kestrel::protocol {
 namespace {
 
 constexpr size_t kMaxRetiredSessions = 4096;
-constexpr size_t kAnsweredCacheSize = 1024;
+constexpr size_t kAnsweredCacheSize = 256;
 constexpr double kRttSmoothing = 0.2;
 
 uint32_t RandomNonZero() {
@@ -106,6 +106,7 @@ LinkEndpoint::Peer& LinkEndpoint::CreatePeer(const PeerAddress& addr, bool added
 
 void LinkEndpoint::RetireSession(uint32_t session_id) {
   session_addresses_.erase(session_id);
+  forgotten_windows_.erase(session_id);
   if (!retired_sessions_.insert(session_id).second) return;
   retired_order_.push_back(session_id);
   if (retired_order_.size() > kMaxRetiredSessions) {
@@ -158,7 +159,15 @@ void LinkEndpoint::OnDatagram(const PeerAddress& from, const uint8_t* data, size
       return Reject(from, nullptr, RejectReason::kBadHeader, now);
     }
     peer = &CreatePeer(from, false, now);
-    log_("link: new peer " + from.ToString());
+    if (auto window = forgotten_windows_.find(h.session_id); window != forgotten_windows_.end()) {
+      log_("link: forgotten peer " + from.ToString() + " is back");
+      peer->rx_session = h.session_id;
+      peer->replay = window->second;
+      peer->window_start_highest = window->second.highest();
+      forgotten_windows_.erase(window);
+    } else {
+      log_("link: new peer " + from.ToString());
+    }
   }
 
   if (h.session_id != peer->rx_session) {
@@ -430,7 +439,16 @@ void LinkEndpoint::Update(Time now) {
         ToSeconds(now - *peer.status.last_heard) > options_.forget_peer_after_s) {
       log_("link: forgetting peer " + peer.address.ToString());
       for (auto& [id, p] : peer.pending) timed_out.push_back(std::move(p.done));
-      if (peer.rx_session != 0) RetireSession(peer.rx_session);
+      if (peer.rx_session != 0) {
+        forgotten_windows_[peer.rx_session] = peer.replay;
+        forgotten_order_.push_back(peer.rx_session);
+        if (forgotten_order_.size() > kMaxRetiredSessions) {
+          const uint32_t oldest = forgotten_order_.front();
+          forgotten_order_.pop_front();
+          // Past the bound the session is banned: safe, at worst the peer must restart.
+          if (forgotten_windows_.erase(oldest)) RetireSession(oldest);
+        }
+      }
       it = peers_.erase(it);
       continue;
     }

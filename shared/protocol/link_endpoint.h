@@ -142,10 +142,13 @@ class LinkEndpoint {
 
   std::map<PeerAddress, std::unique_ptr<Peer>> peers_;
   // A session belongs to the address it first came from: the same session from elsewhere, or a
-  // session that ended (peer restarted or forgotten), is a replay.
+  // session that ended because its peer restarted, is a replay. A forgotten peer's session keeps
+  // its replay window, so the peer may come back but its old datagrams may not.
   std::map<uint32_t, PeerAddress> session_addresses_;
   std::deque<uint32_t> retired_order_;
   std::set<uint32_t> retired_sessions_;
+  std::map<uint32_t, ReplayWindow> forgotten_windows_;
+  std::deque<uint32_t> forgotten_order_;
   std::vector<ReceivedMessage> received_;
   std::array<uint64_t, kRejectReasonCount> rejected_{};
   std::array<uint64_t, kRejectReasonCount> rejected_since_log_{};

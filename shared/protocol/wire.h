@@ -21,6 +21,25 @@ enum class DecodeError : uint8_t {
 
 const char* ToString(DecodeError e);
 
+// Counts the fewest bytes a value of a message struct can encode to (empty strings and vectors),
+// so that a decoder can refuse an element count that cannot fit in what is left.
+struct MinEncodedSize {
+  size_t bytes = 0;
+  template <class T>
+  std::enable_if_t<std::is_arithmetic_v<T> || std::is_enum_v<T>> operator()(const T&) {
+    bytes += sizeof(T);
+  }
+  void operator()(const std::string&) { bytes += 2; }
+  template <class T>
+  void operator()(const std::vector<T>&) {
+    bytes += 4;
+  }
+  template <class T, size_t N>
+  void operator()(const T (&a)[N]) {
+    for (const T& e : a) (*this)(e);
+  }
+};
+
 // Appends little-endian fields to a byte vector.
 class ByteWriter {
  public:
@@ -87,7 +106,7 @@ class ByteReader {
     uint32_t count = 0;
     GetScalar(count);
     if (!ok()) return;
-    // Each element takes at least one byte: a count larger than what is left is a lie.
+    // A count of elements that cannot fit in what is left is a lie: refuse it before allocating.
     if (count > remaining() / MinElementBytes<T>()) return Fail(DecodeError::kBadLength);
     v.assign(count, T{});
     for (T& e : v) {
@@ -119,9 +138,18 @@ class ByteReader {
 
  private:
   template <class T>
-  static constexpr size_t MinElementBytes() {
-    if constexpr (std::is_arithmetic_v<T>) return sizeof(T);
-    return 1;
+  static size_t MinElementBytes() {
+    if constexpr (std::is_arithmetic_v<T>) {
+      return sizeof(T);
+    } else {
+      static const size_t kBytes = [] {
+        MinEncodedSize size;
+        const T empty{};
+        T::Fields(empty, size);
+        return size.bytes > 0 ? size.bytes : size_t{1};
+      }();
+      return kBytes;
+    }
   }
   template <class T>
   void GetScalar(T& v) {

@@ -1,0 +1,216 @@
+#include "ocu/model/link_client.h"
+
+#include <cmath>
+#include <utility>
+
+namespace kestrel::ocu::model {
+namespace {
+
+constexpr int kPollPeriodMs = 10;
+
+const std::optional<protocol::Telemetry> kNoTelemetry;
+const std::optional<protocol::LaserScan> kNoScan;
+
+LinkClient::State FromProtocol(protocol::LinkState s) {
+  switch (s) {
+    case protocol::LinkState::kConnecting:
+      return LinkClient::State::Connecting;
+    case protocol::LinkState::kUp:
+      return LinkClient::State::Up;
+    case protocol::LinkState::kDegraded:
+      return LinkClient::State::Degraded;
+    case protocol::LinkState::kLost:
+      return LinkClient::State::Lost;
+  }
+  return LinkClient::State::Lost;
+}
+
+// Emits notify when value changed by more than a display-irrelevant epsilon.
+template <class Notify>
+void SetIfChanged(double* member, double value, Notify notify) {
+  if (std::abs(*member - value) < 1e-9) return;
+  *member = value;
+  notify(value);
+}
+
+}  // namespace
+
+LinkClient::LinkClient(QObject* parent)
+    : QObject(parent), start_(std::chrono::steady_clock::now()) {
+  // Q_ENUM declares the type; queued connections and QSignalSpy also need it registered by name.
+  qRegisterMetaType<LinkClient::State>("kestrel::ocu::model::LinkClient::State");
+  clock_ = [this] {
+    return std::chrono::duration_cast<Time>(std::chrono::steady_clock::now() - start_);
+  };
+  poll_timer_.setTimerType(Qt::PreciseTimer);
+  poll_timer_.setInterval(kPollPeriodMs);
+  connect(&poll_timer_, &QTimer::timeout, this, [this] { Poll(Now()); });
+}
+
+LinkClient::~LinkClient() = default;
+
+bool LinkClient::Connect(const VehicleLinkOptions& options, const protocol::Key& key,
+                         QString* error) {
+  Disconnect();
+  // VehicleLink adds its agent at Time{0}: the clock restarts so that both agree.
+  start_ = std::chrono::steady_clock::now();
+  auto link = std::make_unique<VehicleLink>(
+      options, key, [](const std::string& line) { qInfo("%s", line.c_str()); });
+  if (!link->ok()) {
+    if (error) *error = QString::fromStdString(link->error());
+    return false;
+  }
+  link_ = std::move(link);
+  readable_ = std::make_unique<QSocketNotifier>(link_->socket_fd(), QSocketNotifier::Read);
+  connect(readable_.get(), &QSocketNotifier::activated, this, [this] { Poll(Now()); });
+  auto_take_control_sent_ = false;
+  events_seen_ = 0;
+  poll_timer_.start();
+  Q_EMIT connectedChanged();
+  UpdateProperties();
+  return true;
+}
+
+void LinkClient::Disconnect() {
+  if (!link_) return;
+  poll_timer_.stop();
+  readable_.reset();
+  link_.reset();
+  Q_EMIT connectedChanged();
+  UpdateProperties();
+}
+
+void LinkClient::SetPollingEnabled(bool enabled) {
+  if (enabled && link_) {
+    poll_timer_.start();
+  } else {
+    poll_timer_.stop();
+  }
+  if (readable_) readable_->setEnabled(enabled && link_);
+}
+
+Time LinkClient::Now() const { return clock_(); }
+
+void LinkClient::Poll(Time now) {
+  if (!link_) return;
+  const PollChanges changes = link_->Poll(now);
+  UpdateProperties();
+  if (changes.telemetry) Q_EMIT telemetryChanged();
+  if (changes.scan) Q_EMIT scanChanged();
+  if (changes.events) {
+    const auto& events = link_->events();
+    const uint64_t fresh = link_->events_received() - events_seen_;
+    events_seen_ = link_->events_received();
+    const size_t first = events.size() - std::min<uint64_t>(fresh, events.size());
+    for (size_t i = first; i < events.size(); ++i) {
+      Q_EMIT eventReceived(static_cast<int>(events[i].severity),
+                           QString::fromStdString(events[i].text));
+    }
+  }
+  if (auto_take_control_ && !auto_take_control_sent_ && state_ == State::Up) {
+    auto_take_control_sent_ = true;
+    if (!has_control_) takeControl();
+  }
+  Q_EMIT polled(static_cast<qint64>(now.count()));
+}
+
+void LinkClient::UpdateProperties() {
+  const State previous = state_;
+  const State next = link_ ? FromProtocol(link_->state()) : State::Disconnected;
+  if (next != previous) {
+    state_ = next;
+    Q_EMIT linkStateChanged(next);
+    if (next == State::Lost) Q_EMIT linkLost();
+    if (previous == State::Lost && (next == State::Up || next == State::Degraded))
+      Q_EMIT linkRegained();
+  }
+  double rx = 0, tx = 0, rtt = 0, loss = 0;
+  bool control = false;
+  if (link_) {
+    const protocol::PeerStatus& s = link_->status();
+    for (double v : s.rx_bytes_per_s) rx += v;
+    for (double v : s.tx_bytes_per_s) tx += v;
+    rtt = s.rtt_ms;
+    loss = s.loss_percent;
+    // A lease heard over a lost link is stale: the agent has most likely revoked it.
+    control = link_->has_control() && state_ != State::Lost;
+  }
+  SetIfChanged(&rtt_ms_, rtt, [this](double v) { Q_EMIT rttMsChanged(v); });
+  SetIfChanged(&loss_percent_, loss, [this](double v) { Q_EMIT lossPercentChanged(v); });
+  SetIfChanged(&rx_bytes_per_s_, rx, [this](double v) { Q_EMIT rxBytesPerSecondChanged(v); });
+  SetIfChanged(&tx_bytes_per_s_, tx, [this](double v) { Q_EMIT txBytesPerSecondChanged(v); });
+  if (control != has_control_) {
+    has_control_ = control;
+    Q_EMIT hasControlChanged(control);
+  }
+}
+
+QString LinkClient::StateText(State state) {
+  switch (state) {
+    case State::Disconnected:
+      return QStringLiteral("DISCONNECTED");
+    case State::Connecting:
+      return QStringLiteral("CONNECTING");
+    case State::Up:
+      return QStringLiteral("UP");
+    case State::Degraded:
+      return QStringLiteral("DEGRADED");
+    case State::Lost:
+      return QStringLiteral("LOST");
+  }
+  return QStringLiteral("UNKNOWN");
+}
+
+QString LinkClient::linkStateText() const { return StateText(state_); }
+
+QString LinkClient::agentAddress() const {
+  return link_ ? QString::fromStdString(link_->agent().ToString()) : QString();
+}
+
+const std::optional<protocol::Telemetry>& LinkClient::telemetry() const {
+  return link_ ? link_->telemetry() : kNoTelemetry;
+}
+
+const std::optional<protocol::LaserScan>& LinkClient::scan() const {
+  return link_ ? link_->scan() : kNoScan;
+}
+
+VehicleLink::AckFn LinkClient::AckHandler(protocol::CommandType type) {
+  return [this, type](protocol::RequestOutcome outcome, const protocol::CommandAck* ack) {
+    const QString name = QString::fromUtf8(protocol::ToString(type));
+    if (outcome == protocol::RequestOutcome::kSuperseded) return;  // a newer setpoint replaced it
+    if (outcome == protocol::RequestOutcome::kTimedOut) {
+      Q_EMIT commandRejected(name, QStringLiteral("no answer from the agent"));
+      return;
+    }
+    if (!ack) {
+      Q_EMIT commandRejected(name, QStringLiteral("unexpected answer from the agent"));
+    } else if (ack->result != protocol::AckResult::kAccepted) {
+      Q_EMIT commandRejected(name, QString::fromUtf8(protocol::ToString(ack->result)) +
+                                       QStringLiteral(": ") + QString::fromStdString(ack->reason));
+    }
+  };
+}
+
+void LinkClient::Send(protocol::CommandType type) {
+  if (!link_) return;
+  protocol::Command c;
+  c.type = type;
+  link_->SendCommand(c, Now(), AckHandler(type));
+}
+
+void LinkClient::takeControl() { Send(protocol::CommandType::kTakeControl); }
+void LinkClient::releaseControl() { Send(protocol::CommandType::kReleaseControl); }
+void LinkClient::hold() { Send(protocol::CommandType::kHold); }
+void LinkClient::takeoff() { Send(protocol::CommandType::kTakeoff); }
+void LinkClient::land() { Send(protocol::CommandType::kLand); }
+
+void LinkClient::sendVelocity(double forward_mps, double left_mps, double up_mps,
+                              double yaw_rate_radps) {
+  if (!link_) return;
+  link_->SendVelocity(static_cast<float>(forward_mps), static_cast<float>(left_mps),
+                      static_cast<float>(up_mps), static_cast<float>(yaw_rate_radps), Now(),
+                      AckHandler(protocol::CommandType::kVelocity));
+}
+
+}  // namespace kestrel::ocu::model

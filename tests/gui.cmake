@@ -1,0 +1,27 @@
+# GUI tests under Xvfb: the real OCU main window against the real agent (and a fake one).
+# Included from tests/CMakeLists.txt; needs the OCU (KESTREL_BUILD_OCU) and, for the real-agent
+# case, the kestrel-agent target.
+include_guard(GLOBAL)
+if(TARGET kestrel_ocu_app AND TARGET kestrel_ocu_testing)
+  # Qt's imported targets are local to ocu/; this directory needs its own.
+  find_package(Qt5 5.15 REQUIRED COMPONENTS Core Gui Widgets)
+  add_executable(gui_ocu_agent_test ${CMAKE_CURRENT_LIST_DIR}/gui_ocu_agent_test.cc)
+  target_compile_definitions(gui_ocu_agent_test PRIVATE QT_NO_KEYWORDS
+                             KESTREL_SOURCE_DIR_DEFAULT="${kestrel_SOURCE_DIR}")
+  target_link_libraries(gui_ocu_agent_test PRIVATE kestrel_ocu_app kestrel_ocu_testing GTest::gtest)
+  if(TARGET kestrel-agent)
+    target_compile_definitions(gui_ocu_agent_test PRIVATE KESTREL_AGENT_BINARY="$<TARGET_FILE:kestrel-agent>")
+    add_dependencies(gui_ocu_agent_test kestrel-agent)
+  endif()
+  find_program(KESTREL_XVFB_RUN xvfb-run)
+  if(KESTREL_XVFB_RUN)
+    add_test(NAME gui_ocu_agent_test
+             COMMAND ${KESTREL_XVFB_RUN} -a -s "-screen 0 1280x1024x24" $<TARGET_FILE:gui_ocu_agent_test>)
+  else()
+    add_test(NAME gui_ocu_agent_test COMMAND gui_ocu_agent_test)  # then it needs a DISPLAY
+  endif()
+  # Screenshots (gui_ocu_*.png) and the agent's log land in the build directory.
+  set_tests_properties(gui_ocu_agent_test PROPERTIES TIMEOUT 120
+                       WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
+                       ENVIRONMENT "KESTREL_SOURCE_DIR=${kestrel_SOURCE_DIR};QT_QPA_PLATFORM=xcb")
+endif()
