@@ -7,7 +7,7 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 build="$root/build"
 
 "$root/packaging/install-deps.sh"
-cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DKESTREL_BUILD_TESTS=OFF >/dev/null
+cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DKESTREL_BUILD_OCU=ON -DKESTREL_BUILD_TESTS=OFF -DKESTREL_SANITIZE=OFF >/dev/null
 cmake --build "$build" --target kestrel-agent kestrel-ocu
 
 key="${KESTREL_KEY:-$HOME/.config/kestrel/link.key}"
