@@ -24,5 +24,5 @@ if(KESTREL_BUILD_TESTS)
   kestrel_test(agent_test
     SOURCES app/parameters_test.cc control/mode_manager_test.cc link/operator_link_test.cc
             sim/world_test.cc sim/vehicle_sim_test.cc sim/laser_sim_test.cc
-    LIBS kestrel_agent_core)
+    LIBS kestrel_agent_core kestrel_testing)
 endif()

@@ -1,6 +1,6 @@
 # Cross-component tests: end to end over loopback, GUI under Xvfb; benchmarks.
 if(TARGET kestrel_ocu_link)
-  kestrel_test(e2e_link_test SOURCES e2e_link_test.cc LIBS kestrel_agent_core kestrel_ocu_link)
+  kestrel_test(e2e_link_test SOURCES e2e_link_test.cc LIBS kestrel_agent_core kestrel_ocu_link kestrel_testing)
 endif()
 
 include(gui.cmake)

@@ -3,10 +3,9 @@
 
 #include <gtest/gtest.h>
 
-#include <cstdlib>
-
 #include "agent/app/agent.h"
 #include "ocu/model/vehicle_link.h"
+#include "shared/testing/test_files.h"
 
 namespace kestrel {
 namespace {
@@ -17,10 +16,7 @@ using protocol::CommandAck;
 using protocol::FlightMode;
 using protocol::LinkState;
 
-std::string RoomWorld() {
-  const char* dir = std::getenv("KESTREL_SOURCE_DIR");
-  return std::string(dir ? dir : ".") + "/resources/worlds/room.yaml";
-}
+std::string RoomWorld() { return testing::SourcePath("resources/worlds/room.yaml"); }
 
 class EndToEndTest : public ::testing::Test {
  protected:

@@ -2,28 +2,19 @@
 
 #include <gtest/gtest.h>
 
-#include <cstdlib>
 #include <fstream>
+
+#include "shared/testing/test_files.h"
 
 namespace kestrel::agent::app {
 namespace {
 
-std::string SourceDir() {
-  const char* dir = std::getenv("KESTREL_SOURCE_DIR");
-  return dir ? dir : ".";
-}
-
-std::string WriteTemp(const std::string& text) {
-  char path[] = "/tmp/kestrel_params_XXXXXX.yaml";
-  const int fd = mkstemps(path, 5);
-  std::ofstream(path) << text;
-  close(fd);
-  return path;
-}
+using kestrel::testing::SourcePath;
+using kestrel::testing::WriteTempFile;
 
 TEST(ParamStoreTest, ShippedConfigLoadsAndEqualsTheDefaults) {
   ParamStore store(AgentParamSpecs());
-  ASSERT_EQ(store.LoadYaml(SourceDir() + "/resources/config/agent.yaml"), "");
+  ASSERT_EQ(store.LoadYaml(SourcePath("resources/config/agent.yaml")), "");
   for (const ParamSpec& spec : AgentParamSpecs()) {
     EXPECT_DOUBLE_EQ(store.Get(spec.name), spec.default_value) << spec.name;
   }
@@ -31,7 +22,7 @@ TEST(ParamStoreTest, ShippedConfigLoadsAndEqualsTheDefaults) {
 
 TEST(ParamStoreTest, ShippedConfigSetsEveryParameter) {
   // A parameter missing from the shipped file would be undocumented for users.
-  std::ifstream in(SourceDir() + "/resources/config/agent.yaml");
+  std::ifstream in(SourcePath("resources/config/agent.yaml"));
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   for (const ParamSpec& spec : AgentParamSpecs()) {
     const std::string leaf = spec.name.substr(spec.name.find('.') + 1);
@@ -41,7 +32,7 @@ TEST(ParamStoreTest, ShippedConfigSetsEveryParameter) {
 
 TEST(ParamStoreTest, UnknownKeyNamesTheKeyTheLineAndTheAllowedKeys) {
   ParamStore store(AgentParamSpecs());
-  const std::string path = WriteTemp("link:\n  port: 47801\n  lost_afterr_s: 2\n");
+  const std::string path = WriteTempFile("link:\n  port: 47801\n  lost_afterr_s: 2\n");
   const std::string error = store.LoadYaml(path);
   EXPECT_NE(error.find(":3: unknown key 'link.lost_afterr_s'"), std::string::npos) << error;
   EXPECT_NE(error.find("link.lost_after_s"), std::string::npos) << error;
@@ -49,7 +40,7 @@ TEST(ParamStoreTest, UnknownKeyNamesTheKeyTheLineAndTheAllowedKeys) {
 
 TEST(ParamStoreTest, WrongTypeAndRangeAreErrorsWithTheAllowedValues) {
   ParamStore store(AgentParamSpecs());
-  const std::string path = WriteTemp("link:\n  port: fast\ncontrol:\n  max_speed_mps: 9\n  deadman_s: .nan\n");
+  const std::string path = WriteTempFile("link:\n  port: fast\ncontrol:\n  max_speed_mps: 9\n  deadman_s: .nan\n");
   const std::string error = store.LoadYaml(path);
   EXPECT_NE(error.find(":2: link.port must be an integer in [0, 65535]"), std::string::npos) << error;
   EXPECT_NE(error.find(":4: control.max_speed_mps: 9 is outside [0.05, 3] m/s"), std::string::npos) << error;

@@ -2,15 +2,15 @@
 
 #include <gtest/gtest.h>
 
-#include <cstdlib>
+
+#include "shared/testing/test_files.h"
 
 namespace kestrel::agent::sim {
 namespace {
 
 World LoadRoom() {
-  const char* dir = std::getenv("KESTREL_SOURCE_DIR");
   World w;
-  EXPECT_EQ(LoadWorld(std::string(dir ? dir : ".") + "/resources/worlds/room.yaml", 0.35, &w), "");
+  EXPECT_EQ(LoadWorld(kestrel::testing::SourcePath("resources/worlds/room.yaml"), 0.35, &w), "");
   return w;
 }
 

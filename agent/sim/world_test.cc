@@ -3,24 +3,15 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstdlib>
-#include <fstream>
+
+#include "shared/testing/test_files.h"
 
 namespace kestrel::agent::sim {
 namespace {
 
-std::string WriteTemp(const std::string& text) {
-  char path[] = "/tmp/kestrel_world_XXXXXX.yaml";
-  const int fd = mkstemps(path, 5);
-  std::ofstream(path) << text;
-  close(fd);
-  return path;
-}
+using kestrel::testing::WriteTempFile;
 
-std::string ShippedRoom() {
-  const char* dir = std::getenv("KESTREL_SOURCE_DIR");
-  return std::string(dir ? dir : ".") + "/resources/worlds/room.yaml";
-}
+std::string ShippedRoom() { return kestrel::testing::SourcePath("resources/worlds/room.yaml"); }
 
 TEST(WorldTest, ShippedRoomLoads) {
   World w;
@@ -46,7 +37,7 @@ TEST(WorldTest, RaysHitTheNearestFace) {
 TEST(WorldTest, UnknownKeyNamesLineAndAllowedKeys) {
   World w;
   const std::string e = LoadWorld(
-      WriteTemp("world:\n  room: {size_x_m: 5, size_y_m: 5, height_m: 3}\n  start: {position_m: [1, 1, 1], yaw_deg: 0}\n  lights: 3\n"),
+      WriteTempFile("world:\n  room: {size_x_m: 5, size_y_m: 5, height_m: 3}\n  start: {position_m: [1, 1, 1], yaw_deg: 0}\n  lights: 3\n"),
       0.35, &w);
   EXPECT_NE(e.find(":4: unknown key 'lights' in world; allowed:"), std::string::npos) << e;
 }
@@ -54,7 +45,7 @@ TEST(WorldTest, UnknownKeyNamesLineAndAllowedKeys) {
 TEST(WorldTest, NegativeSizeIsAnError) {
   World w;
   const std::string e = LoadWorld(
-      WriteTemp("world:\n  room: {size_x_m: -5, size_y_m: 5, height_m: 3}\n  start: {position_m: [1, 1, 1], yaw_deg: 0}\n"),
+      WriteTempFile("world:\n  room: {size_x_m: -5, size_y_m: 5, height_m: 3}\n  start: {position_m: [1, 1, 1], yaw_deg: 0}\n"),
       0.35, &w);
   EXPECT_NE(e.find("size_x_m must be positive"), std::string::npos) << e;
 }
@@ -62,12 +53,12 @@ TEST(WorldTest, NegativeSizeIsAnError) {
 TEST(WorldTest, StartInsideOrTouchingASolidIsAnError) {
   World w;
   const std::string inside = LoadWorld(
-      WriteTemp("world:\n  room: {size_x_m: 5, size_y_m: 5, height_m: 3}\n  obstacles:\n    - {center_m: [2, 2], size_m: [1, 1]}\n"
+      WriteTempFile("world:\n  room: {size_x_m: 5, size_y_m: 5, height_m: 3}\n  obstacles:\n    - {center_m: [2, 2], size_m: [1, 1]}\n"
                 "  start: {position_m: [2, 2, 1], yaw_deg: 0}\n"),
       0.35, &w);
   EXPECT_NE(inside.find(":5: world.start.position_m is inside a solid"), std::string::npos) << inside;
   const std::string touching = LoadWorld(
-      WriteTemp("world:\n  room: {size_x_m: 5, size_y_m: 5, height_m: 3}\n  start: {position_m: [0.2, 2, 1], yaw_deg: 0}\n"),
+      WriteTempFile("world:\n  room: {size_x_m: 5, size_y_m: 5, height_m: 3}\n  start: {position_m: [0.2, 2, 1], yaw_deg: 0}\n"),
       0.35, &w);
   EXPECT_NE(touching.find("overlapping wall"), std::string::npos) << touching;
 }
@@ -75,8 +66,8 @@ TEST(WorldTest, StartInsideOrTouchingASolidIsAnError) {
 TEST(WorldTest, MissingFileAndBadYamlAreErrors) {
   World w;
   EXPECT_NE(LoadWorld("/nonexistent/world.yaml", 0.35, &w), "");
-  EXPECT_NE(LoadWorld(WriteTemp("world: [unclosed\n"), 0.35, &w), "");
-  EXPECT_NE(LoadWorld(WriteTemp("world:\n  room: {size_x_m: five, size_y_m: 5, height_m: 3}\n  start: {position_m: [1, 1, 1], yaw_deg: 0}\n"), 0.35, &w)
+  EXPECT_NE(LoadWorld(WriteTempFile("world: [unclosed\n"), 0.35, &w), "");
+  EXPECT_NE(LoadWorld(WriteTempFile("world:\n  room: {size_x_m: five, size_y_m: 5, height_m: 3}\n  start: {position_m: [1, 1, 1], yaw_deg: 0}\n"), 0.35, &w)
                 .find("size_x_m must be a number"),
             std::string::npos);
 }

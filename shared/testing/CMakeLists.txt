@@ -1,3 +1,3 @@
-add_library(kestrel_testing link_test_helpers.cc)
+add_library(kestrel_testing link_test_helpers.cc test_files.cc)
 target_include_directories(kestrel_testing PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(kestrel_testing PUBLIC kestrel_protocol)
