@@ -116,7 +116,10 @@ MainWindow::MainWindow(model::LinkClient* link, const ConnectionSettings& settin
   qApp->installEventFilter(teleop_);
   connect(teleop_, &input::KeyboardTeleopFilter::velocityCommand, link_,
           &model::LinkClient::sendVelocity);
-  connect(teleop_, &input::KeyboardTeleopFilter::holdCommand, link_, &model::LinkClient::hold);
+  // Focus loss sends a hold every time; only an OCU in control has a vehicle to hold.
+  connect(teleop_, &input::KeyboardTeleopFilter::holdCommand, link_, [this] {
+    if (link_->hasControl()) link_->hold();
+  });
 
   resize(1200, 800);
   UpdateTitle();

@@ -57,7 +57,6 @@ std::optional<TeleopCommand> KeyboardTeleop::Release(TeleopKey key, Time now) {
 
 std::optional<TeleopCommand> KeyboardTeleop::FocusLost(Time now) {
   (void)now;
-  if (held_.empty()) return std::nullopt;
   held_.clear();
   return Hold();
 }

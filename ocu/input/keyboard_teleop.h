@@ -40,8 +40,8 @@ class KeyboardTeleop {
   // Handles a key going up at now; returns the command to send now, if any.
   std::optional<TeleopCommand> Release(TeleopKey key, Time now);
 
-  // Handles the window losing focus at now: forgets the held keys and returns a hold if any motion
-  // key was held (an idle keyboard has nothing to stop, and must not override other commands).
+  // Handles the window losing focus at now: forgets the held keys and returns a hold, always: an
+  // operator who left the window is not watching the vehicle.
   std::optional<TeleopCommand> FocusLost(Time now);
 
   // Returns the setpoint to resend at now when one is due (every 1/command_rate_hz while held).

@@ -86,8 +86,10 @@ TEST(KeyboardTeleopTest, FocusLossSendsHoldAndForgetsKeys) {
   // The releases that arrive after focus returns are for keys already forgotten.
   EXPECT_FALSE(teleop.Release(TeleopKey::kLeft, milliseconds(1000)));
   EXPECT_FALSE(teleop.Release(TeleopKey::kUp, milliseconds(1000)));
-  // Idle keyboard: nothing to stop.
-  EXPECT_FALSE(teleop.FocusLost(milliseconds(1100)));
+  // Even with no key held: an operator who left the window is not watching the vehicle.
+  const auto idle_hold = teleop.FocusLost(milliseconds(1100));
+  ASSERT_TRUE(idle_hold);
+  EXPECT_TRUE(idle_hold->hold);
 }
 
 TEST(KeyboardTeleopTest, DiagonalKeepsTheConfiguredSpeed) {
