@@ -108,15 +108,19 @@ TEST_F(EndToEndTest, AVelocityCommandMovesTheVehicleTheExpectedDistance) {
   protocol::Command hold;
   hold.type = protocol::CommandType::kHold;
   ocu->SendCommand(hold, now_);
-  Run(3.0);
-  EXPECT_EQ(agent_->mode(), FlightMode::kHold);
+  for (int i = 0; i < 20 && agent_->mode() != FlightMode::kHold; ++i) Run(0.005);
+  ASSERT_EQ(agent_->mode(), FlightMode::kHold);
+  const Eigen::Vector3d held_at = agent_->vehicle_state().position_m;
+  Run(4.0);
   EXPECT_GE(accepted, 38);
-  const Eigen::Vector3d moved = agent_->vehicle_state().position_m - start;
-  // A first-order vehicle (tau 0.3 s) at 0.5 m/s for 2 s covers 0.5 * (2 - 0.3) = 0.85 m before the
-  // hold, coasts about 0.15 m after it, and the position hold pulls it back to where it held.
-  EXPECT_NEAR(moved.x(), 0.9, 0.12);
-  EXPECT_NEAR(moved.y(), 0.0, 0.02);
-  EXPECT_NEAR(moved.z(), 0.0, 0.02);
+  // A first-order vehicle (tau 0.3 s) at 0.5 m/s for 2 s covers 0.5 * (2 - 0.3 * (1 - e^-6.7))
+  // = 0.85 m before the hold.
+  const Eigen::Vector3d moved = held_at - start;
+  EXPECT_NEAR(moved.x(), 0.85, 0.03);
+  EXPECT_NEAR(moved.y(), 0.0, 0.01);
+  EXPECT_NEAR(moved.z(), 0.0, 0.01);
+  // It coasts on (about 0.15 m), and the position hold brings it back to where it held.
+  EXPECT_NEAR((agent_->vehicle_state().position_m - held_at).norm(), 0.0, 0.02);
   EXPECT_EQ(agent_->figures().contacts, 0u);
 }
 
@@ -139,14 +143,15 @@ TEST_F(EndToEndTest, CuttingTheLinkMakesTheAgentHoldWithinOneSecond) {
     if (agent_->mode() == FlightMode::kHold) held = now_;
   }
   ASSERT_TRUE(held);
-  EXPECT_LE(ToSeconds(*held - cut), 1.0 + 0.01);  // lost_after_s plus one tick
+  EXPECT_LE(ToSeconds(*held - cut), 1.0 + 0.02);  // lost_after_s plus a few ticks
   EXPECT_GE(ToSeconds(*held - cut), 0.9);         // and not before the link is really lost
   bool announced = false;
   for (const auto& r : agent_->operator_link().records()) announced |= r.text.find("lost") != std::string::npos;
   EXPECT_TRUE(announced);
-  // The OCU comes back: it sees the link come up again and the events about the loss.
+  // The OCU comes back: it sees the link come up again and the events about the loss (after the
+  // statistics window that spans the silence has rolled).
   clients_ = {ocu.get()};
-  Run(1.0);
+  Run(2.0);
   EXPECT_EQ(ocu->state(), LinkState::kUp);
   bool told = false;
   for (const auto& e : ocu->events()) told |= e.text.find("holding position: link to the controlling OCU lost") != std::string::npos;

@@ -70,7 +70,20 @@ control::ModeOptions Agent::ModeOptionsFromParams() const {
 
 void Agent::ServiceLink(Time now) {
   if (socket_) {
-    while (auto d = socket_->Receive()) link_->OnDatagram(d->from, d->data.data(), d->data.size(), now);
+    // Bounded, so that a flood of datagrams cannot starve control, physics and the failsafes;
+    // what is left waits in the socket for the next call.
+    for (int i = 0; i < kMaxDatagramsPerService; ++i) {
+      std::optional<protocol::UdpSocket::Datagram> d = socket_->Receive();
+      if (!d) break;
+      link_->OnDatagram(d->from, d->data.data(), d->data.size(), now);
+    }
+    // Datagrams the kernel refused to send are counted by the socket; say so, once a second.
+    if (socket_->send_errors() != send_errors_reported_ && now - last_send_error_log_ >= Seconds(1.0)) {
+      setup_.log("link: " + std::to_string(socket_->send_errors() - send_errors_reported_) +
+                 " datagram(s) could not be sent");
+      send_errors_reported_ = socket_->send_errors();
+      last_send_error_log_ = now;
+    }
   }
   link_->Update(now, *this);
   ForwardModeEvents(now);

@@ -38,6 +38,8 @@ struct RunFigures {
 
 class Agent : public link::OperatorHandler {
  public:
+  static constexpr int kMaxDatagramsPerService = 256;
+
   // Builds the agent; returns nullptr and sets *error when the world, config or socket is bad.
   static std::unique_ptr<Agent> Create(const AgentSetup& setup, ParamStore params, std::string* error);
 
@@ -90,6 +92,8 @@ class Agent : public link::OperatorHandler {
   Time last_tick_{};
   uint64_t scans_ = 0;
   uint64_t telemetry_messages_ = 0;
+  uint64_t send_errors_reported_ = 0;
+  Time last_send_error_log_{};
 };
 
 }  // namespace kestrel::agent::app

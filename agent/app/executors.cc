@@ -31,12 +31,16 @@ LoopCounters RunRealTime(Agent& agent, Duration duration, const std::atomic<bool
         counters.tick.Add(micros(Clock::now() - begin));
         continue;
       }
-      const auto wait_ms = std::max<int64_t>(
-          0, std::chrono::duration_cast<std::chrono::milliseconds>(agent.next_tick() - t).count());
+      // Rounded up: a zero timeout would spin through the last fraction of a millisecond.
+      const int64_t wait_ms = (agent.next_tick() - t + std::chrono::milliseconds(1) -
+                               std::chrono::nanoseconds(1)) / std::chrono::milliseconds(1);
       if (const protocol::UdpSocket* socket = agent.socket()) {
         if (socket->WaitReadable(static_cast<int>(wait_ms))) {
+          // Only before the next tick is due, so that time never runs backwards for the agent.
+          const Time service_time = now();
+          if (service_time >= agent.next_tick()) continue;
           const auto begin = Clock::now();
-          agent.ServiceLink(now());
+          agent.ServiceLink(service_time);
           counters.link_service.Add(micros(Clock::now() - begin));
         }
       } else {

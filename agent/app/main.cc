@@ -156,7 +156,8 @@ int main(int argc, char** argv) {
     RunLockstep(*agent, Seconds(duration_s), g_stop);
   } else {
     std::cerr << "kestrel-agent: simulating " << setup.world_path << ", listening on UDP "
-              << bind << ":" << agent->socket()->port() << "\n";
+              << bind << ":" << agent->socket()->port() << " (receive buffer "
+              << agent->socket()->receive_buffer_bytes() / 1024 << " KiB)\n";
     const LoopCounters counters = RunRealTime(*agent, Seconds(duration_s), g_stop);
     std::cerr << "kestrel-agent: loops: " << counters.Summary() << "\n";
   }

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <iostream>
+#include <set>
 #include <sstream>
 
 namespace kestrel::agent::app {
@@ -110,15 +111,15 @@ double ParamStore::Get(const std::string& name) const {
 
 std::string ParamStore::LoadYaml(const std::string& path) {
   YAML::Node root;
+  std::vector<std::pair<std::string, YAML::Node>> leaves;
   try {
     root = YAML::LoadFile(path);
+    if (root.IsNull()) return "";
+    if (!root.IsMap()) return path + ": the top level must be a map of sections";
+    Flatten(root, "", &leaves);
   } catch (const YAML::Exception& e) {
-    return path + ": " + e.what();
+    return path + (e.mark.is_null() ? "" : ":" + std::to_string(e.mark.line + 1)) + ": " + e.msg;
   }
-  if (root.IsNull()) return "";
-  if (!root.IsMap()) return path + ": the top level must be a map of sections";
-  std::vector<std::pair<std::string, YAML::Node>> leaves;
-  Flatten(root, "", &leaves);
   std::string errors;
   for (const auto& [key, node] : leaves) {
     const std::string where = path + ":" + std::to_string(node.Mark().line + 1) + ": ";
@@ -129,8 +130,15 @@ std::string ParamStore::LoadYaml(const std::string& path) {
       for (const ParamSpec& s : specs_) {
         if (s.name.rfind(section, 0) == 0) allowed += (allowed.empty() ? "" : ", ") + s.name;
       }
-      errors += where + "unknown key '" + key + "'" +
-                (allowed.empty() ? "" : "; known keys in this section: " + allowed) + "\n";
+      if (allowed.empty()) {  // the section itself is unknown: name the sections there are
+        std::set<std::string> known;
+        for (const ParamSpec& s : specs_) known.insert(s.name.substr(0, s.name.find('.')));
+        std::string sections;
+        for (const std::string& k : known) sections += (sections.empty() ? "" : ", ") + k;
+        errors += where + "unknown key '" + key + "'; known sections: " + sections + "\n";
+        continue;
+      }
+      errors += where + "unknown key '" + key + "'; known keys in this section: " + allowed + "\n";
       continue;
     }
     double value = 0;

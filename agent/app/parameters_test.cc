@@ -38,6 +38,13 @@ TEST(ParamStoreTest, UnknownKeyNamesTheKeyTheLineAndTheAllowedKeys) {
   EXPECT_NE(error.find("link.lost_after_s"), std::string::npos) << error;
 }
 
+TEST(ParamStoreTest, UnknownSectionNamesTheKnownSections) {
+  ParamStore store(AgentParamSpecs());
+  const std::string error = store.LoadYaml(WriteTempFile("lnk:\n  port: 47801\n"));
+  EXPECT_NE(error.find(":2: unknown key 'lnk.port'; known sections: control, laser, link, sim, telemetry"),
+            std::string::npos) << error;
+}
+
 TEST(ParamStoreTest, WrongTypeAndRangeAreErrorsWithTheAllowedValues) {
   ParamStore store(AgentParamSpecs());
   const std::string path = WriteTempFile("link:\n  port: fast\ncontrol:\n  max_speed_mps: 9\n  deadman_s: .nan\n");

@@ -60,7 +60,11 @@ void OperatorLink::Update(Time now, OperatorHandler& handler) {
         refusal = HandleLease(r.from, *c, now);
       } else if (controller_ != r.from) {
         refusal = std::string(protocol::ToString(c->type)) + " refused: watch only (take control first)";
+      } else if (r.session_id == motion_session_ && c->command_id <= last_motion_id_) {
+        refusal = std::string(protocol::ToString(c->type)) + " refused: superseded by a newer command";
       } else {
+        motion_session_ = r.session_id;
+        last_motion_id_ = c->command_id;
         refusal = handler.ExecuteCommand(*c, now);
       }
       endpoint_.Respond(r.from, c->command_id, MakeAck(refusal), now);

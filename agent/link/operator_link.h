@@ -63,6 +63,10 @@ class OperatorLink {
   protocol::LinkEndpoint::LogFn log_;
   std::optional<protocol::PeerAddress> controller_;
   bool controller_lost_ = true;
+  // The newest motion command executed, by the controller's session: an older one that arrives
+  // late (reordered, or a retry) must not undo it.
+  uint64_t motion_session_ = 0;
+  uint32_t last_motion_id_ = 0;
   std::vector<LinkEventRecord> records_;
 };
 

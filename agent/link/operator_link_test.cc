@@ -163,6 +163,31 @@ TEST_F(OperatorLinkTest, ControllerRegainedIsAnnounced) {
   EXPECT_TRUE(regained);
 }
 
+TEST_F(OperatorLinkTest, AnOlderMotionCommandArrivingLateIsRefused) {
+  Run(0.3);
+  ASSERT_EQ(Send(0, CommandType::kTakeControl).result, AckResult::kAccepted);
+  std::optional<CommandAck> velocity_ack, hold_ack;
+  Command velocity;
+  velocity.type = CommandType::kVelocity;
+  Command hold;
+  hold.type = CommandType::kHold;
+  const size_t queued = wire_.size();
+  ocu_[0]->SendRequest(kAgent, velocity, now_, [&](protocol::RequestOutcome, const protocol::Message* m) {
+    if (m) velocity_ack = std::get<CommandAck>(*m);
+  });
+  ocu_[0]->SendRequest(kAgent, hold, now_, [&](protocol::RequestOutcome, const protocol::Message* m) {
+    if (m) hold_ack = std::get<CommandAck>(*m);
+  });
+  ASSERT_EQ(wire_.size(), queued + 2);
+  std::swap(wire_[queued], wire_[queued + 1]);  // the network reorders them: hold first
+  Run(0.1);
+  ASSERT_TRUE(velocity_ack && hold_ack);
+  EXPECT_EQ(hold_ack->result, AckResult::kAccepted);
+  EXPECT_EQ(velocity_ack->result, AckResult::kRefused);
+  EXPECT_EQ(velocity_ack->reason, "velocity refused: superseded by a newer command");
+  EXPECT_EQ(handler_.executed, std::vector<CommandType>{CommandType::kHold});
+}
+
 TEST_F(OperatorLinkTest, ParameterChangesNeedTheLease) {
   Run(0.3);
   protocol::ParamSet set;

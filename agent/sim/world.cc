@@ -56,7 +56,10 @@ struct Checker {
       return false;
     }
     try {
-      for (int i = 0; i < n; ++i) out[i] = v[i].as<double>();
+      for (int i = 0; i < n; ++i) {
+        out[i] = v[i].as<double>();
+        if (!std::isfinite(out[i])) throw YAML::Exception(v.Mark(), "");
+      }
       return true;
     } catch (const YAML::Exception&) {
       Error(v, where + "." + key + " must be a list of " + std::to_string(n) + " numbers");
@@ -101,13 +104,10 @@ bool World::InsideSolid(const Eigen::Vector2d& p) const {
   return false;
 }
 
-std::string LoadWorld(const std::string& path, double vehicle_radius_m, World* world) {
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::Exception& e) {
-    return path + ": " + e.what();
-  }
+namespace {
+
+std::string CheckWorld(const YAML::Node& root, const std::string& path, double vehicle_radius_m,
+                       World* world) {
   Checker c{path, ""};
   *world = World{};
   if (!root.IsMap() || !root["world"] || !root["world"].IsMap()) {
@@ -189,6 +189,17 @@ std::string LoadWorld(const std::string& path, double vehicle_radius_m, World* w
   }
   if (!c.errors.empty()) c.errors.pop_back();
   return c.errors;
+}
+
+}  // namespace
+
+std::string LoadWorld(const std::string& path, double vehicle_radius_m, World* world) {
+  try {
+    return CheckWorld(YAML::LoadFile(path), path, vehicle_radius_m, world);
+  } catch (const YAML::Exception& e) {
+    // Also what a well-formed file of the wrong shape raises (a list where a name belongs).
+    return path + (e.mark.is_null() ? "" : ":" + std::to_string(e.mark.line + 1)) + ": " + e.msg;
+  }
 }
 
 }  // namespace kestrel::agent::sim

@@ -63,6 +63,18 @@ TEST(WorldTest, StartInsideOrTouchingASolidIsAnError) {
   EXPECT_NE(touching.find("overlapping wall"), std::string::npos) << touching;
 }
 
+TEST(WorldTest, WrongShapesAndNonFiniteNumbersAreErrorsNotCrashes) {
+  World w;
+  const std::string shape = LoadWorld(
+      WriteTempFile("world:\n  name: [a, b]\n  room: {size_x_m: 5, size_y_m: 5, height_m: 3}\n  start: {position_m: [1, 1, 1], yaw_deg: 0}\n"),
+      0.35, &w);
+  EXPECT_NE(shape.find(":2: "), std::string::npos) << shape;
+  const std::string nan = LoadWorld(
+      WriteTempFile("world:\n  room: {size_x_m: 5, size_y_m: 5, height_m: 3}\n  start: {position_m: [.nan, 1, 1], yaw_deg: 0}\n"),
+      0.35, &w);
+  EXPECT_NE(nan.find("position_m must be a list of 3 numbers"), std::string::npos) << nan;
+}
+
 TEST(WorldTest, MissingFileAndBadYamlAreErrors) {
   World w;
   EXPECT_NE(LoadWorld("/nonexistent/world.yaml", 0.35, &w), "");

@@ -32,6 +32,8 @@ TEST(CommandLineTest, DefaultsAndDirectConnection) {
   EXPECT_EQ(c.connection.host, "10.0.0.7");
   EXPECT_EQ(c.connection.port, 5000);
   EXPECT_EQ(c.connection.key_path, "/k");
+  EXPECT_FALSE(c.connection.watch_only);
+  EXPECT_TRUE(Parse({"--key", "/k", "--watch"}).connection.watch_only);
 
   const CommandLine h = Parse({"--headless", "--mission", "m.yaml", "--key", "/k"});
   EXPECT_TRUE(h.error.isEmpty()) << h.error.toStdString();

@@ -6,11 +6,12 @@ namespace kestrel::ocu::app {
 
 QString UsageText() {
   return QStringLiteral(
-             "usage: kestrel-ocu [--host H] [--port P] [--key FILE]\n"
+             "usage: kestrel-ocu [--host H] [--port P] [--key FILE] [--watch]\n"
              "       kestrel-ocu --headless --mission FILE [--host H] [--port P] --key FILE\n"
              "  --host H        agent address (default %1)\n"
              "  --port P        agent UDP port (default %2)\n"
              "  --key FILE      pre-shared key file; without it the GUI asks in a dialog\n"
+             "  --watch         watch only: do not ask for the control lease on connecting\n"
              "  --headless      no window: run --mission through the link and exit\n"
              "  --mission FILE  mission YAML (see resources/missions/demo.yaml)\n")
       .arg(QLatin1String(kDefaultHost))
@@ -51,6 +52,8 @@ CommandLine ParseCommandLine(const QStringList& arguments) {
       cl.mission_path = value(&i, a);
     } else if (a == QLatin1String("--headless")) {
       cl.headless = true;
+    } else if (a == QLatin1String("--watch")) {
+      cl.connection.watch_only = true;
     } else if (a == QLatin1String("--help") || a == QLatin1String("-h")) {
       cl.help = true;
     } else {

@@ -27,6 +27,9 @@ ConnectDialog::ConnectDialog(const ConnectionSettings& initial, QWidget* parent)
   form->addRow(tr("Host"), host_);
   form->addRow(tr("Port"), port_);
   form->addRow(tr("Key file"), key_row);
+  watch_only_ = new QCheckBox(tr("Watch only (do not take control)"), this);
+  watch_only_->setChecked(initial.watch_only);
+  form->addRow(QString(), watch_only_);
 
   error_ = new QLabel(this);
   error_->setObjectName(QStringLiteral("connectError"));
@@ -51,6 +54,7 @@ ConnectionSettings ConnectDialog::settings() const {
   s.host = host_->text().trimmed();
   s.port = static_cast<uint16_t>(port_->value());
   s.key_path = key_path_->text().trimmed();
+  s.watch_only = watch_only_->isChecked();
   return s;
 }
 

@@ -4,6 +4,7 @@
 
 #include <QDialog>
 #include <QLabel>
+#include <QCheckBox>
 #include <QLineEdit>
 #include <QSpinBox>
 
@@ -33,6 +34,7 @@ class ConnectDialog : public QDialog {
   QLineEdit* host_;
   QSpinBox* port_;
   QLineEdit* key_path_;
+  QCheckBox* watch_only_;
   QLabel* error_;
 };
 

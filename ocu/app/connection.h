@@ -15,6 +15,7 @@ struct ConnectionSettings {
   QString host = QString::fromLatin1(kDefaultHost);
   uint16_t port = kDefaultPort;
   QString key_path;
+  bool watch_only = false;  // connect without asking for the control lease
 };
 
 // Checks settings without connecting: the host must be an IPv4 address (or localhost) and the key

@@ -54,7 +54,7 @@ int RunGui(int argc, char** argv) {
   if (const int code = CheckArguments(cl); code >= 0) return code;
 
   kestrel::ocu::model::LinkClient link;
-  link.SetAutoTakeControl(true);
+  link.SetAutoTakeControl(!cl.connection.watch_only);
   kestrel::ocu::app::MainWindow window(&link, cl.connection);
   window.show();
   QString error;

@@ -116,10 +116,9 @@ MainWindow::MainWindow(model::LinkClient* link, const ConnectionSettings& settin
   qApp->installEventFilter(teleop_);
   connect(teleop_, &input::KeyboardTeleopFilter::velocityCommand, link_,
           &model::LinkClient::sendVelocity);
-  // Focus loss sends a hold every time; only an OCU in control has a vehicle to hold.
-  connect(teleop_, &input::KeyboardTeleopFilter::holdCommand, link_, [this] {
-    if (link_->hasControl()) link_->hold();
-  });
+  // Sent even when this OCU does not seem to hold control (the lease flag lags the link): the
+  // agent refuses a watcher's hold harmlessly.
+  connect(teleop_, &input::KeyboardTeleopFilter::holdCommand, link_, &model::LinkClient::hold);
 
   resize(1200, 800);
   UpdateTitle();
@@ -137,7 +136,7 @@ void MainWindow::showConnectDialog() {
   ConnectDialog dialog(settings_, this);
   while (dialog.exec() == QDialog::Accepted) {
     QString error;
-    link_->SetAutoTakeControl(true);
+    link_->SetAutoTakeControl(!dialog.settings().watch_only);
     if (ConnectLink(link_, dialog.settings(), &error)) {
       settings_ = dialog.settings();
       event_log_->addEntry(kInfo, tr("connecting to %1").arg(link_->agentAddress()));

@@ -85,8 +85,10 @@ bool KeyboardTeleopFilter::eventFilter(QObject* watched, QEvent* event) {
     case QEvent::KeyRelease: {
       if (!enabled_ || !IsInWindow(watched)) break;
       auto* key_event = static_cast<QKeyEvent*>(event);
-      // Keys with Ctrl/Alt/Meta are shortcuts, not flying.
-      if (key_event->modifiers() & (Qt::ControlModifier | Qt::AltModifier | Qt::MetaModifier))
+      // Keys pressed with Ctrl/Alt/Meta are shortcuts, not flying; a release always counts, or a
+      // key held while Ctrl went down would keep flying.
+      if (event->type() == QEvent::KeyPress &&
+          (key_event->modifiers() & (Qt::ControlModifier | Qt::AltModifier | Qt::MetaModifier)))
         break;
       const std::optional<TeleopKey> key = MapKey(key_event->key());
       if (!key) break;

@@ -64,13 +64,14 @@ TEST_F(KeyboardTeleopFilterTest, KeysToCommandsIgnoringAutoRepeat) {
   SendKey(button_, QEvent::KeyPress, Qt::Key_W, true);
   EXPECT_EQ(hold.count(), 0);
   EXPECT_EQ(velocity.count(), 1);
-  // The resend timer keeps the 20 Hz stream going while the key is held.
+  // The resend timer keeps the stream going while the key is held (its 20 Hz cadence is tested
+  // on a manual clock in keyboard_teleop_test; a loaded machine may starve this event loop).
   QElapsedTimer held;
   held.start();
   QTest::qWait(230);
-  const double expected = 1 + held.elapsed() / 50.0;  // the press itself, then every 50 ms
-  EXPECT_GE(velocity.count(), expected - 1.5);
-  EXPECT_LE(velocity.count(), expected + 0.5);
+  const double at_most = 1 + held.elapsed() / 50.0;  // the press itself, then every 50 ms
+  EXPECT_GE(velocity.count(), 2);
+  EXPECT_LE(velocity.count(), at_most + 0.5);
   SendKey(button_, QEvent::KeyRelease, Qt::Key_W);
   EXPECT_EQ(hold.count(), 1);
   const int after_release = velocity.count();
@@ -100,6 +101,18 @@ TEST_F(KeyboardTeleopFilterTest, DeactivationHolds) {
   QApplicationStateChangeEvent inactive(Qt::ApplicationInactive);
   QApplication::sendEvent(qApp, &inactive);
   EXPECT_EQ(hold.count(), 2);
+}
+
+TEST_F(KeyboardTeleopFilterTest, ReleaseWithAModifierStillStops) {
+  QSignalSpy velocity(filter_.get(), &KeyboardTeleopFilter::velocityCommand);
+  QSignalSpy hold(filter_.get(), &KeyboardTeleopFilter::holdCommand);
+  SendKey(button_, QEvent::KeyPress, Qt::Key_W);
+  QKeyEvent release(QEvent::KeyRelease, Qt::Key_W, Qt::ControlModifier);  // Ctrl went down meanwhile
+  QApplication::sendEvent(button_, &release);
+  EXPECT_EQ(hold.count(), 1);
+  const int after_release = velocity.count();
+  QTest::qWait(120);
+  EXPECT_EQ(velocity.count(), after_release);  // the key is no longer held
 }
 
 TEST_F(KeyboardTeleopFilterTest, OtherWindowsKeepTheirKeys) {

@@ -3,7 +3,13 @@
 namespace kestrel::ocu::model {
 namespace {
 
-constexpr int kVelocitySupersedeKey = 1;
+// Motion commands (velocity, hold, takeoff, land, mode) share one supersede key: a newer one
+// stops the retries of an older one, so a retried velocity can never arrive after a hold.
+constexpr int kMotionSupersedeKey = 1;
+
+bool IsMotion(protocol::CommandType t) {
+  return t != protocol::CommandType::kTakeControl && t != protocol::CommandType::kReleaseControl;
+}
 
 protocol::EndpointOptions OcuEndpointOptions(protocol::EndpointOptions o) {
   o.direction = protocol::Direction::kOcuToAgent;
@@ -29,7 +35,8 @@ VehicleLink::VehicleLink(const VehicleLinkOptions& options, const protocol::Key&
                 [this](const protocol::PeerAddress& to, const std::vector<uint8_t>& d) {
                   socket_.SendTo(to, d);
                 },
-                std::move(log)) {
+                log),
+      log_(log) {
   endpoint_.AddPeer(options_.agent, Time{0});
 }
 
@@ -40,7 +47,10 @@ const protocol::PeerStatus& VehicleLink::status() const {
 PollChanges VehicleLink::Poll(Time now) {
   PollChanges changes;
   if (!socket_.ok()) return changes;
-  while (auto d = socket_.Receive()) {
+  // Bounded, so that a flood cannot freeze the caller (the GUI thread); the rest waits in the socket.
+  for (int i = 0; i < kMaxDatagramsPerPoll; ++i) {
+    std::optional<protocol::UdpSocket::Datagram> d = socket_.Receive();
+    if (!d) break;
     endpoint_.OnDatagram(d->from, d->data.data(), d->data.size(), now);
   }
   endpoint_.Update(now);
@@ -84,14 +94,12 @@ void VehicleLink::SendVelocity(float forward_mps, float left_mps, float up_mps, 
   c.velocity_mps[1] = left_mps;
   c.velocity_mps[2] = up_mps;
   c.yaw_rate_radps = yaw_rate_radps;
-  endpoint_.SendRequest(options_.agent, c, now, ToResponseFn(std::move(done)), kVelocitySupersedeKey);
+  endpoint_.SendRequest(options_.agent, c, now, ToResponseFn(std::move(done)), kMotionSupersedeKey);
 }
 
 void VehicleLink::SendCommand(protocol::Command command, Time now, AckFn done) {
-  // Any other command overrides a pending velocity setpoint: a retried old velocity must not
-  // arrive after a hold.
   endpoint_.SendRequest(options_.agent, command, now, ToResponseFn(std::move(done)),
-                        command.type == protocol::CommandType::kVelocity ? kVelocitySupersedeKey : -1);
+                        IsMotion(command.type) ? kMotionSupersedeKey : -1);
 }
 
 void VehicleLink::TakeControl(Time now, AckFn done) {
@@ -110,10 +118,15 @@ void VehicleLink::RequestParams(Time now) {
   protocol::ParamGet get;
   endpoint_.SendRequest(options_.agent, get, now,
                         [this](protocol::RequestOutcome outcome, const protocol::Message* m) {
-                          if (outcome != protocol::RequestOutcome::kAnswered || !m) return;
+                          if (outcome != protocol::RequestOutcome::kAnswered || !m) {
+                            log_("parameter list request " + std::string(outcome == protocol::RequestOutcome::kTimedOut ? "timed out" : "superseded"));
+                            return;
+                          }
                           if (const auto* list = std::get_if<protocol::ParamList>(m)) {
                             for (const protocol::ParamInfo& p : list->params) params_[p.name] = p;
                             params_changed_ = true;
+                          } else if (const auto* ack = std::get_if<protocol::CommandAck>(m)) {
+                            log_("parameter list refused: " + ack->reason);
                           }
                         });
 }

@@ -32,6 +32,8 @@ struct PollChanges {
 
 class VehicleLink {
  public:
+  static constexpr int kMaxDatagramsPerPoll = 256;
+
   using AckFn = std::function<void(protocol::RequestOutcome, const protocol::CommandAck*)>;
 
   VehicleLink(const VehicleLinkOptions& options, const protocol::Key& key,
@@ -82,6 +84,7 @@ class VehicleLink {
   const VehicleLinkOptions options_;
   protocol::UdpSocket socket_;
   protocol::LinkEndpoint endpoint_;
+  protocol::LinkEndpoint::LogFn log_;
   std::optional<protocol::Telemetry> telemetry_;
   std::optional<protocol::LaserScan> scan_;
   std::deque<protocol::Event> events_;

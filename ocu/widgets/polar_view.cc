@@ -170,7 +170,8 @@ void PolarView::paintEvent(QPaintEvent*) {
   }
 
   // Scan points last and without antialiasing, so each mapped pixel is exactly kScanColor.
-  if (scan_) {
+  // A scan whose geometry is not finite cannot be placed (and would be undefined to convert).
+  if (scan_ && std::isfinite(scan_->angle_min_rad) && std::isfinite(scan_->angle_increment_rad)) {
     p.setRenderHint(QPainter::Antialiasing, false);
     const QColor scan_color(stale_ ? kStaleScanColor : kScanColor);
     for (size_t i = 0; i < scan_->ranges_mm.size(); ++i) {

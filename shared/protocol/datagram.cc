@@ -11,8 +11,10 @@ namespace {
 static_assert(crypto_aead_xchacha20poly1305_ietf_ABYTES == kTagBytes);
 static_assert(kOverheadBytes <= 32, "the issue's budget: header plus tag at most 32 bytes");
 
-constexpr uint8_t kDirectionBit = 0x80;
+constexpr uint8_t kDirectionBit = 0x08;
+constexpr uint8_t kReservedBit = 0x04;
 constexpr uint8_t kChannelMask = 0x03;
+constexpr int kSessionBytes = 7;
 
 void EnsureSodium() {
   static const bool ok = sodium_init() >= 0;
@@ -20,18 +22,20 @@ void EnsureSodium() {
 }
 
 void WriteHeader(const DatagramHeader& h, uint8_t* out) {
-  out[0] = h.version;
-  out[1] = static_cast<uint8_t>(static_cast<uint8_t>(h.channel) & kChannelMask) |
-           (h.direction == Direction::kAgentToOcu ? kDirectionBit : 0);
-  std::memcpy(out + 2, &h.session_id, 4);
-  std::memcpy(out + 6, &h.sequence, 8);
+  out[0] = static_cast<uint8_t>(h.version << 4) |
+           (h.direction == Direction::kAgentToOcu ? kDirectionBit : 0) |
+           (static_cast<uint8_t>(h.channel) & kChannelMask);
+  const uint64_t session = h.session_id & kSessionIdMask;
+  std::memcpy(out + 1, &session, kSessionBytes);
+  std::memcpy(out + 1 + kSessionBytes, &h.sequence, 8);
 }
 
 void MakeNonce(const DatagramHeader& h, uint8_t* nonce) {
   std::memset(nonce, 0, crypto_aead_xchacha20poly1305_ietf_NPUBBYTES);
   nonce[0] = static_cast<uint8_t>(h.direction);
-  std::memcpy(nonce + 1, &h.session_id, 4);
-  std::memcpy(nonce + 5, &h.sequence, 8);
+  const uint64_t session = h.session_id & kSessionIdMask;
+  std::memcpy(nonce + 1, &session, kSessionBytes);
+  std::memcpy(nonce + 1 + kSessionBytes, &h.sequence, 8);
 }
 
 }  // namespace
@@ -75,24 +79,23 @@ std::optional<OpenedDatagram> OpenDatagram(const Key& key, Direction expected, c
     *reason = RejectReason::kTruncated;
     return std::nullopt;
   }
-  if (data[0] != kProtocolVersion) {
+  if ((data[0] >> 4) != kProtocolVersion) {
     *reason = RejectReason::kBadVersion;
     return std::nullopt;
   }
-  const uint8_t flags = data[1];
+  const uint8_t flags = data[0] & 0x0F;
   const uint8_t channel = flags & kChannelMask;
   const Direction direction = (flags & kDirectionBit) ? Direction::kAgentToOcu : Direction::kOcuToAgent;
-  if ((flags & ~(kDirectionBit | kChannelMask)) != 0 || channel >= kChannelCount ||
-      direction != expected) {
+  if ((flags & kReservedBit) != 0 || channel >= kChannelCount || direction != expected) {
     *reason = RejectReason::kBadHeader;
     return std::nullopt;
   }
   OpenedDatagram result;
-  result.header.version = data[0];
+  result.header.version = static_cast<uint8_t>(data[0] >> 4);
   result.header.channel = static_cast<Channel>(channel);
   result.header.direction = direction;
-  std::memcpy(&result.header.session_id, data + 2, 4);
-  std::memcpy(&result.header.sequence, data + 6, 8);
+  std::memcpy(&result.header.session_id, data + 1, kSessionBytes);
+  std::memcpy(&result.header.sequence, data + 1 + kSessionBytes, 8);
   uint8_t nonce[crypto_aead_xchacha20poly1305_ietf_NPUBBYTES];
   MakeNonce(result.header, nonce);
   result.payload.resize(size - kOverheadBytes);

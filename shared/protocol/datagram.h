@@ -1,17 +1,18 @@
 #pragma once
-// The datagram frame: a 14-byte plaintext header (authenticated) followed by the encrypted payload
-// and a 16-byte Poly1305 tag (XChaCha20-Poly1305, libsodium). Overhead: 30 bytes per datagram.
+// The datagram frame: a 16-byte plaintext header (authenticated) followed by the encrypted payload
+// and a 16-byte Poly1305 tag (XChaCha20-Poly1305, libsodium). Overhead: 32 bytes per datagram.
 //
 //   offset size field
-//   0      1    version (kProtocolVersion)
-//   1      1    flags: bits 0-1 channel, bit 7 direction (1 = agent to OCU), others zero
-//   2      4    session id of the sender (u32 LE), random per sender and peer
-//   6      8    sequence number (u64 LE), per session, starting at 1
-//   14     n    ciphertext of the payload: [u16 message id][fields]
-//   14+n   16   tag
+//   0      1    bits 4-7 version (kProtocolVersion), bit 3 direction (1 = agent to OCU),
+//               bit 2 zero, bits 0-1 channel
+//   1      7    session id of the sender (u56 LE), random per sender and peer
+//   8      8    sequence number (u64 LE), per session, starting at 1
+//   16     n    ciphertext of the payload: [u16 message id][fields]
+//   16+n   16   tag
 //
 // The nonce is [direction][session][sequence] padded with zeros: a sender never repeats a
-// sequence within a session, so a nonce is never reused for the key.
+// sequence within a session, and 56 random bits make two sessions under one key alike only by a
+// chance of about n^2 / 2^57 for n sessions ever, so a nonce is not reused for the key.
 
 #include <cstdint>
 #include <optional>
@@ -23,7 +24,7 @@
 namespace kestrel::protocol {
 
 inline constexpr uint8_t kProtocolVersion = 1;
-inline constexpr size_t kHeaderBytes = 14;
+inline constexpr size_t kHeaderBytes = 16;
 inline constexpr size_t kTagBytes = 16;
 inline constexpr size_t kOverheadBytes = kHeaderBytes + kTagBytes;
 inline constexpr size_t kMinPayloadBytes = 2;  // the message id
@@ -35,9 +36,11 @@ struct DatagramHeader {
   uint8_t version = kProtocolVersion;
   Channel channel = Channel::kTelemetry;
   Direction direction = Direction::kOcuToAgent;
-  uint32_t session_id = 0;
+  uint64_t session_id = 0;  // 56 bits used
   uint64_t sequence = 0;
 };
+
+inline constexpr uint64_t kSessionIdMask = (uint64_t{1} << 56) - 1;
 
 // Why a received datagram was rejected. Every reason is counted in the link statistics.
 enum class RejectReason : uint8_t {

@@ -52,7 +52,7 @@ std::vector<Payload> ValidPayloads() {
   for (const Message& m :
        std::vector<Message>{testing::SampleLaserScan(1081), testing::SampleLaserScan(3000),
                             testing::SampleParamList(40)}) {
-    for (Bytes& f : SplitIntoFragments(Encode(m), object_id++, 1170)) {
+    for (Bytes& f : SplitIntoFragments(Encode(m), object_id++, 1168)) {
       out.push_back({std::move(f), InfoOf(m).channel});
     }
   }
@@ -107,8 +107,7 @@ class Mutator {
           if (Below(3) == 0) d[i] = Byte();
         }
         if (d.size() >= 2 && Below(2) == 0) {
-          d[0] = kProtocolVersion;
-          d[1] = static_cast<uint8_t>(Below(3));
+          d[0] = static_cast<uint8_t>(kProtocolVersion << 4 | Below(3) | (Below(2) ? 0x08 : 0));
         }
         break;
       }
@@ -220,8 +219,7 @@ TEST(DatagramCorruptionTest, RandomByteStringsAreRejected) {
   for (int i = 0; i < kRandomStrings; ++i) {
     Bytes d = mut.RandomBytes(mut.Below(1500));
     if (d.size() >= 2 && i % 2 == 0) {
-      d[0] = kProtocolVersion;
-      d[1] = static_cast<uint8_t>(mut.Below(4) | (i % 4 == 0 ? 0x80 : 0));
+      d[0] = static_cast<uint8_t>(kProtocolVersion << 4 | mut.Below(4) | (i % 4 == 0 ? 0x08 : 0));
     }
     RejectReason reason{};
     ASSERT_FALSE(OpenDatagram(key, Direction::kOcuToAgent, d.data(), d.size(), &reason));

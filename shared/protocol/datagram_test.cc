@@ -12,7 +12,7 @@ namespace {
 
 using Bytes = std::vector<uint8_t>;
 
-DatagramHeader MakeHeader(Channel channel, Direction direction, uint32_t session,
+DatagramHeader MakeHeader(Channel channel, Direction direction, uint64_t session,
                           uint64_t sequence) {
   DatagramHeader h;
   h.channel = channel;
@@ -41,7 +41,7 @@ TEST(DatagramTest, RoundTripsEveryChannelAndDirection) {
   const Key key = testing::TestKey();
   for (Channel channel : {Channel::kControl, Channel::kTelemetry, Channel::kBulk}) {
     for (Direction direction : {Direction::kOcuToAgent, Direction::kAgentToOcu}) {
-      const DatagramHeader h = MakeHeader(channel, direction, 0xDEADBEEF, 0x123456789ABCull);
+      const DatagramHeader h = MakeHeader(channel, direction, 0xA1B2C3D4E5F607ull, 0x123456789ABCull);
       const Bytes payload = SamplePayload(100);
       RejectReason reason{};
       const auto opened = Open(key, direction, Seal(key, h, payload), &reason);
@@ -50,20 +50,20 @@ TEST(DatagramTest, RoundTripsEveryChannelAndDirection) {
       EXPECT_EQ(opened->header.version, kProtocolVersion);
       EXPECT_EQ(opened->header.channel, channel);
       EXPECT_EQ(opened->header.direction, direction);
-      EXPECT_EQ(opened->header.session_id, 0xDEADBEEFu);
+      EXPECT_EQ(opened->header.session_id, 0xA1B2C3D4E5F607ull);  // all 56 bits
       EXPECT_EQ(opened->header.sequence, 0x123456789ABCull);
     }
   }
 }
 
-TEST(DatagramTest, OverheadIsThirtyBytes) {
-  static_assert(kOverheadBytes == 30);
+TEST(DatagramTest, OverheadIsThirtyTwoBytes) {
+  static_assert(kOverheadBytes == 32);
   static_assert(kOverheadBytes <= 32);
   const Key key = testing::TestKey();
   for (size_t size : {size_t{2}, size_t{3}, size_t{100}, size_t{1170}, size_t{65000}}) {
     const Bytes d =
         Seal(key, MakeHeader(Channel::kBulk, Direction::kAgentToOcu, 1, 1), SamplePayload(size));
-    EXPECT_EQ(d.size(), size + 30) << size;
+    EXPECT_EQ(d.size(), size + 32) << size;
   }
 }
 
@@ -102,9 +102,9 @@ TEST(DatagramTest, RejectsEverySingleBitFlip) {
     bad[bit / 8] ^= static_cast<uint8_t>(1u << (bit % 8));
     reason = RejectReason::kCount;
     ASSERT_FALSE(Open(key, Direction::kAgentToOcu, bad, &reason).has_value()) << "bit " << bit;
-    if (bit < 8) {
+    if (bit >= 4 && bit < 8) {
       EXPECT_EQ(reason, RejectReason::kBadVersion) << "bit " << bit;
-    } else if (bit < 16) {
+    } else if (bit < 4) {
       // Flags: the low channel bit turns telemetry (1) into control (0): only the tag notices.
       EXPECT_TRUE(reason == RejectReason::kBadHeader || reason == RejectReason::kAuthFailed)
           << "bit " << bit << ": " << ToString(reason);
@@ -157,15 +157,15 @@ TEST(DatagramTest, RejectsReservedFlagBitsAndUnknownChannel) {
   const Key key = testing::TestKey();
   const Bytes d =
       Seal(key, MakeHeader(Channel::kControl, Direction::kOcuToAgent, 3, 3), SamplePayload(8));
-  for (int bit = 2; bit <= 6; ++bit) {
-    Bytes bad = d;
-    bad[1] |= static_cast<uint8_t>(1 << bit);
+  Bytes reserved = d;
+  reserved[0] |= 0x04;
+  {
     RejectReason reason{};
-    EXPECT_FALSE(Open(key, Direction::kOcuToAgent, bad, &reason).has_value());
-    EXPECT_EQ(reason, RejectReason::kBadHeader) << bit;
+    EXPECT_FALSE(Open(key, Direction::kOcuToAgent, reserved, &reason).has_value());
+    EXPECT_EQ(reason, RejectReason::kBadHeader);
   }
   Bytes channel3 = d;
-  channel3[1] |= 0x03;
+  channel3[0] |= 0x03;
   RejectReason reason{};
   EXPECT_FALSE(Open(key, Direction::kOcuToAgent, channel3, &reason).has_value());
   EXPECT_EQ(reason, RejectReason::kBadHeader);
@@ -181,7 +181,7 @@ TEST(DatagramTest, RejectsReflectedDatagrams) {
   EXPECT_EQ(reason, RejectReason::kBadHeader);
   // ...and flipping the direction bit to pass that check breaks the tag (the bit is in the nonce).
   Bytes flipped = ours;
-  flipped[1] ^= 0x80;
+  flipped[0] ^= 0x08;
   EXPECT_FALSE(Open(key, Direction::kAgentToOcu, flipped, &reason).has_value());
   EXPECT_EQ(reason, RejectReason::kAuthFailed);
 }
@@ -189,28 +189,31 @@ TEST(DatagramTest, RejectsReflectedDatagrams) {
 TEST(DatagramTest, HeaderLayoutIsAsDocumented) {
   const Key key = testing::TestKey();
   const Bytes d = Seal(
-      key, MakeHeader(Channel::kBulk, Direction::kAgentToOcu, 0xA1B2C3D4, 0x0102030405060708ull),
+      key, MakeHeader(Channel::kBulk, Direction::kAgentToOcu, 0xA1B2C3D4E5F607ull,
+                      0x0102030405060708ull),
       SamplePayload(2));
   const Bytes header(d.begin(), d.begin() + kHeaderBytes);
-  const Bytes expected = {0x01, 0x82, 0xD4, 0xC3, 0xB2, 0xA1, 0x08,
-                          0x07, 0x06, 0x05, 0x04, 0x03, 0x02, 0x01};
+  // Version 1 in the high nibble, direction bit 3, channel 2; session u56 LE; sequence u64 LE.
+  const Bytes expected = {0x1A, 0x07, 0xF6, 0xE5, 0xD4, 0xC3, 0xB2, 0xA1,
+                          0x08, 0x07, 0x06, 0x05, 0x04, 0x03, 0x02, 0x01};
   EXPECT_EQ(header, expected);
 }
 
-// Pins the nonce derivation ([direction][session LE][sequence LE] zero-padded to 24 bytes), the
-// AEAD (XChaCha20-Poly1305 IETF with the 14-byte header as associated data) and the header layout:
-// produced once by this code with libsodium 1.0.18, checked against a separate script calling
-// libsodium directly, and hard-coded. Any change here breaks compatibility with deployed vehicles.
+// Pins the nonce derivation ([direction][session u56 LE][sequence LE] zero-padded to 24 bytes), the
+// AEAD (XChaCha20-Poly1305 IETF with the 16-byte header as associated data) and the header layout:
+// computed with a separate script calling libsodium 1.0.18 directly (not this code), and
+// hard-coded. Any change here breaks compatibility with deployed vehicles.
 TEST(DatagramTest, GoldenDatagram) {
   const Key key = testing::TestKey();  // bytes 0..31
   const DatagramHeader h = MakeHeader(Channel::kControl, Direction::kAgentToOcu, 0x01020304, 5);
   // The CommandAck of the catalog golden test: id 17, command 0x01020304, refused, "no".
   const Bytes payload = {0x11, 0x00, 0x04, 0x03, 0x02, 0x01, 0x01, 0x02, 0x00, 'n', 'o'};
   const Bytes expected = {
-      0x01, 0x80, 0x04, 0x03, 0x02, 0x01, 0x05, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00,  // header
-      0x59, 0x2B, 0x49, 0x10, 0x7C, 0xB7, 0xA7, 0xAC, 0x4A, 0xBD, 0xE0,  // ciphertext
-      0xD8, 0x9E, 0xAF, 0xBF, 0x4D, 0x38, 0x90, 0x4F,                    // tag
-      0xFD, 0x11, 0xFD, 0x0F, 0x06, 0xC4, 0x2A, 0x8F,                    //
+      0x18, 0x04, 0x03, 0x02, 0x01, 0x00, 0x00, 0x00,                    // header: flags, session
+      0x05, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00,                    //   sequence
+      0xA0, 0x9F, 0x0B, 0x45, 0x84, 0x75, 0x4E, 0x57, 0xBE, 0xB1, 0x79,  // ciphertext
+      0xB7, 0xFA, 0x2B, 0x4D, 0xD6, 0x0C, 0xD7, 0x92,                    // tag
+      0x4E, 0x9C, 0x84, 0x5F, 0x9D, 0x1B, 0x52, 0xDC,                    //
   };
   const Bytes d = Seal(key, h, payload);
   EXPECT_EQ(d, expected);

@@ -68,9 +68,10 @@ std::optional<Fragment> ParseFragment(const uint8_t* data, size_t size) {
   return f;
 }
 
-void Reassembler::Drop(std::map<uint32_t, Partial>::iterator it) {
+std::map<uint32_t, Reassembler::Partial>::iterator Reassembler::Drop(
+    std::map<uint32_t, Partial>::iterator it) {
   buffered_bytes_ -= it->second.data.size();
-  partials_.erase(it);
+  return partials_.erase(it);
 }
 
 std::optional<std::vector<uint8_t>> Reassembler::Add(const Fragment& f, Time now, bool* inconsistent) {
@@ -129,8 +130,7 @@ std::optional<std::vector<uint8_t>> Reassembler::Add(const Fragment& f, Time now
   for (auto o = partials_.begin(); o != partials_.end() && o->first < f.object_id;) {
     if (o->second.message_id == message_id) {
       ++stats_.overtaken;
-      buffered_bytes_ -= o->second.data.size();
-      o = partials_.erase(o);
+      o = Drop(o);
     } else {
       ++o;
     }
@@ -143,8 +143,7 @@ void Reassembler::Expire(Time now) {
   for (auto it = partials_.begin(); it != partials_.end();) {
     if (now - it->second.first_seen > timeout) {
       ++stats_.timed_out;
-      buffered_bytes_ -= it->second.data.size();
-      it = partials_.erase(it);
+      it = Drop(it);
     } else {
       ++it;
     }

@@ -74,7 +74,8 @@ class Reassembler {
     std::vector<uint8_t> data;
     std::vector<bool> have;
   };
-  void Drop(std::map<uint32_t, Partial>::iterator it);
+  // Forgets a partial object; returns the iterator after it.
+  std::map<uint32_t, Partial>::iterator Drop(std::map<uint32_t, Partial>::iterator it);
 
   const ReassemblyOptions options_;
   std::map<uint32_t, Partial> partials_;          // by object id (ascending: oldest first)

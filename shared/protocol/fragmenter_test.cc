@@ -12,7 +12,7 @@ namespace {
 using Bytes = std::vector<uint8_t>;
 using std::chrono::milliseconds;
 
-constexpr size_t kFragmentPayload = 1170;  // a 1200-byte datagram minus the 30-byte overhead
+constexpr size_t kFragmentPayload = 1168;  // a 1200-byte datagram minus the 32-byte overhead
 constexpr size_t kChunk = kFragmentPayload - Fragment::kHeaderBytes;
 
 // An encoded message of `size` bytes starting with message id `id`.

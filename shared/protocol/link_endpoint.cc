@@ -12,10 +12,13 @@ constexpr size_t kMaxRetiredSessions = 4096;
 constexpr size_t kAnsweredCacheSize = 256;
 constexpr double kRttSmoothing = 0.2;
 
-uint32_t RandomNonZero() {
+uint64_t RandomSessionId() {
   if (sodium_init() < 0) std::abort();
-  uint32_t v = 0;
-  while (v == 0) randombytes_buf(&v, sizeof v);
+  uint64_t v = 0;
+  while (v == 0) {
+    randombytes_buf(&v, sizeof v);
+    v &= kSessionIdMask;
+  }
   return v;
 }
 
@@ -51,7 +54,7 @@ struct LinkEndpoint::Peer {
   PeerStatus status;
 
   // Sending side.
-  uint32_t tx_session = RandomNonZero();
+  uint64_t tx_session = RandomSessionId();
   uint64_t next_sequence = 1;
   uint32_t next_object_id = 1;
   uint32_t next_request_id = 1;
@@ -61,7 +64,7 @@ struct LinkEndpoint::Peer {
   Time next_stats{};
 
   // Receiving side.
-  uint32_t rx_session = 0;
+  uint64_t rx_session = 0;
   ReplayWindow replay;
   std::unique_ptr<Reassembler> reassembler;
   std::map<uint32_t, Answered> answered;
@@ -104,7 +107,7 @@ LinkEndpoint::Peer& LinkEndpoint::CreatePeer(const PeerAddress& addr, bool added
   return ref;
 }
 
-void LinkEndpoint::RetireSession(uint32_t session_id) {
+void LinkEndpoint::RetireSession(uint64_t session_id) {
   session_addresses_.erase(session_id);
   forgotten_windows_.erase(session_id);
   if (!retired_sessions_.insert(session_id).second) return;
@@ -179,6 +182,7 @@ void LinkEndpoint::OnDatagram(const PeerAddress& from, const uint8_t* data, size
     session_addresses_[h.session_id] = from;
     peer->replay = ReplayWindow();
     peer->reassembler = std::make_unique<Reassembler>(options_.reassembly);
+    peer->status.bulk = ReassemblyStats{};
     peer->answered.clear();
     peer->last_heartbeat_sender_us.reset();
     peer->window_start_highest = h.sequence - 1;
@@ -259,7 +263,7 @@ void LinkEndpoint::HandleMessage(Peer& peer, Channel channel, Message message, T
     if (done) done(RequestOutcome::kAnswered, &message);
     return;
   }
-  received_.push_back(ReceivedMessage{peer.address, channel, std::move(message)});
+  received_.push_back(ReceivedMessage{peer.address, peer.rx_session, channel, std::move(message)});
 }
 
 void LinkEndpoint::Transmit(Peer& peer, Channel channel, const std::vector<uint8_t>& encoded, Time now) {
@@ -388,6 +392,15 @@ void LinkEndpoint::RollStatsWindow(Peer& peer, Time now) {
   } else if (peer.status.last_heard) {
     peer.status.loss_percent = peer.status.state == LinkState::kLost ? 100.0 : 0.0;
   }
+  // Objects dropped incomplete are worth a line, once per window.
+  const ReassemblyStats& bulk = peer.reassembler->stats();
+  const uint64_t incomplete = bulk.timed_out + bulk.evicted;
+  const uint64_t reported = peer.status.bulk.timed_out + peer.status.bulk.evicted;
+  if (incomplete > reported) {
+    log_("link: " + std::to_string(incomplete - reported) + " fragmented object(s) from " +
+         peer.address.ToString() + " dropped incomplete (timed out or over the memory cap)");
+  }
+  peer.status.bulk = bulk;
   peer.window_start = now;
   peer.window_start_highest = highest;
   peer.window_received = 0;
@@ -443,7 +456,7 @@ void LinkEndpoint::Update(Time now) {
         forgotten_windows_[peer.rx_session] = peer.replay;
         forgotten_order_.push_back(peer.rx_session);
         if (forgotten_order_.size() > kMaxRetiredSessions) {
-          const uint32_t oldest = forgotten_order_.front();
+          const uint64_t oldest = forgotten_order_.front();
           forgotten_order_.pop_front();
           // Past the bound the session is banned: safe, at worst the peer must restart.
           if (forgotten_windows_.erase(oldest)) RetireSession(oldest);

@@ -62,6 +62,7 @@ struct PeerStatus {
   uint64_t duplicate_requests = 0;     // retransmissions answered from the cache
   uint64_t requests_timed_out = 0;
   std::array<uint64_t, kRejectReasonCount> rejected{};
+  ReassemblyStats bulk;                // fragmented objects from the peer's current session
   std::optional<LinkStats> remote;     // the peer's own view, from its LinkStats
   bool peer_says_we_have_control = false;  // from the peer's heartbeats
 };
@@ -71,6 +72,7 @@ enum class RequestOutcome : uint8_t { kAnswered, kTimedOut, kSuperseded };
 
 struct ReceivedMessage {
   PeerAddress from;
+  uint64_t session_id = 0;  // the sender's session: request ids are ordered within it
   Channel channel;
   Message message;
 };
@@ -138,17 +140,17 @@ class LinkEndpoint {
   const Direction expected_rx_direction_;
   SendFn send_;
   LogFn log_;
-  void RetireSession(uint32_t session_id);
+  void RetireSession(uint64_t session_id);
 
   std::map<PeerAddress, std::unique_ptr<Peer>> peers_;
   // A session belongs to the address it first came from: the same session from elsewhere, or a
   // session that ended because its peer restarted, is a replay. A forgotten peer's session keeps
   // its replay window, so the peer may come back but its old datagrams may not.
-  std::map<uint32_t, PeerAddress> session_addresses_;
-  std::deque<uint32_t> retired_order_;
-  std::set<uint32_t> retired_sessions_;
-  std::map<uint32_t, ReplayWindow> forgotten_windows_;
-  std::deque<uint32_t> forgotten_order_;
+  std::map<uint64_t, PeerAddress> session_addresses_;
+  std::deque<uint64_t> retired_order_;
+  std::set<uint64_t> retired_sessions_;
+  std::map<uint64_t, ReplayWindow> forgotten_windows_;
+  std::deque<uint64_t> forgotten_order_;
   std::vector<ReceivedMessage> received_;
   std::array<uint64_t, kRejectReasonCount> rejected_{};
   std::array<uint64_t, kRejectReasonCount> rejected_since_log_{};

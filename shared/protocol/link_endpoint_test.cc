@@ -108,9 +108,9 @@ TEST(LinkEndpointTest, MeasuresRoundTripTime) {
 TEST(LinkEndpointTest, MeasuresByteRates) {
   LinkPair link;
   link.RunFor(milliseconds(2500));
-  // Agent to OCU on telemetry: 10 heartbeats (23 + 30 bytes) and one LinkStats (39 + 30) a second.
-  EXPECT_NEAR(link.ocu_status().rx_bytes_per_s[static_cast<int>(Channel::kTelemetry)], 599, 60);
-  EXPECT_NEAR(link.ocu_status().tx_bytes_per_s[static_cast<int>(Channel::kTelemetry)], 599, 60);
+  // Agent to OCU on telemetry: 10 heartbeats (23 + 32 bytes) and one LinkStats (39 + 32) a second.
+  EXPECT_NEAR(link.ocu_status().rx_bytes_per_s[static_cast<int>(Channel::kTelemetry)], 621, 60);
+  EXPECT_NEAR(link.ocu_status().tx_bytes_per_s[static_cast<int>(Channel::kTelemetry)], 621, 60);
   EXPECT_EQ(link.ocu_status().rx_bytes_per_s[static_cast<int>(Channel::kBulk)], 0);
 }
 
@@ -336,7 +336,7 @@ TEST(LinkEndpointTest, FragmentsAndDeliversALargeScan) {
   for (size_t i = history_start; i < link.history().size(); ++i) {
     const SentDatagram& d = link.history()[i];
     EXPECT_LE(d.data.size(), link.agent().options().max_datagram_bytes);
-    if (d.from == link.agent_address() && (d.data[1] & 3) == static_cast<int>(Channel::kBulk)) {
+    if (d.from == link.agent_address() && (d.data[0] & 3) == static_cast<int>(Channel::kBulk)) {
       ++bulk_datagrams;
     }
   }
@@ -442,7 +442,7 @@ TEST(LinkEndpointTest, RetiredSessionIsRejectedAfterPeerRestart) {
 }
 
 // Seals a datagram as a key holder with its own session would.
-Bytes SealAs(uint32_t session, uint64_t sequence, Channel channel, const Bytes& payload) {
+Bytes SealAs(uint64_t session, uint64_t sequence, Channel channel, const Bytes& payload) {
   DatagramHeader h;
   h.channel = channel;
   h.direction = Direction::kOcuToAgent;
@@ -460,7 +460,7 @@ Bytes EncodeToBytes(const Message& m) {
 TEST(LinkEndpointTest, AuthenticButMalformedPayloadsAreRejectedByReason) {
   LinkPair link;
   const PeerAddress sender{0x0A000009, 777};
-  const uint32_t session = 0x5555;
+  const uint64_t session = 0x5555;
   uint64_t seq = 0;
   auto deliver = [&](Channel c, const Bytes& payload) {
     link.DeliverToAgent(sender, SealAs(session, ++seq, c, payload));
@@ -481,7 +481,7 @@ TEST(LinkEndpointTest, AuthenticButMalformedPayloadsAreRejectedByReason) {
   deliver(Channel::kControl, EncodeToBytes(no_id));
   EXPECT_EQ(Rejected(link.agent(), RejectReason::kBadValue), 2u);
 
-  const auto fragments = SplitIntoFragments(EncodeToBytes(testing::SampleLaserScan(2000)), 1, 1170);
+  const auto fragments = SplitIntoFragments(EncodeToBytes(testing::SampleLaserScan(2000)), 1, 1168);
   ASSERT_GE(fragments.size(), 2u);
   Bytes bad_index = fragments[0];
   bad_index[9] = 0xFF;  // index far above the count
@@ -489,7 +489,7 @@ TEST(LinkEndpointTest, AuthenticButMalformedPayloadsAreRejectedByReason) {
   EXPECT_EQ(Rejected(link.agent(), RejectReason::kBadFragment), 1u);
   deliver(Channel::kBulk, fragments[0]);
   const auto other_total =
-      SplitIntoFragments(EncodeToBytes(testing::SampleLaserScan(2001)), 1, 1170);
+      SplitIntoFragments(EncodeToBytes(testing::SampleLaserScan(2001)), 1, 1168);
   deliver(Channel::kBulk, other_total[1]);  // same object id, different total
   EXPECT_EQ(Rejected(link.agent(), RejectReason::kBadFragment), 2u);
 
@@ -514,9 +514,9 @@ TEST(LinkEndpointTest, GarbageIsCountedAndLoggedAtMostOncePerReasonPerSecond) {
     for (int i = 0; i < 20; ++i) {
       Bytes d(std::uniform_int_distribution<size_t>(0, 120)(rng));
       for (auto& b : d) b = static_cast<uint8_t>(byte(rng));
-      if (d.size() >= 2 && i % 4 >= 1) d[0] = kProtocolVersion;
+      if (d.size() >= 2 && i % 4 >= 1) d[0] = kProtocolVersion << 4;
       if (d.size() >= 2 && i % 4 >= 2)
-        d[1] = static_cast<uint8_t>(i % 3);  // valid flags, OCU to agent
+        d[0] = static_cast<uint8_t>(kProtocolVersion << 4 | i % 3);  // valid flags, OCU to agent
       const PeerAddress from{0xC0A80000u | static_cast<uint32_t>(byte(rng)),
                              static_cast<uint16_t>(1000 + i)};
       link.DeliverToAgent(from, d);

@@ -23,10 +23,17 @@ UdpSocket::UdpSocket(const std::string& bind_address, uint16_t port) : buffer_(6
     error_ = std::string("socket: ") + std::strerror(errno);
     return;
   }
-  // Bulk bursts (a scan is two datagrams, images many) must not overflow the default buffer.
+  // Bulk bursts (a scan is two datagrams, images many) overflow the default buffer. Unprivileged,
+  // the kernel caps the request at net.core.rmem_max; what we got is kept for the owner to report.
   const int buffer_bytes = 4 << 20;
-  ::setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &buffer_bytes, sizeof buffer_bytes);
-  ::setsockopt(fd_, SOL_SOCKET, SO_SNDBUF, &buffer_bytes, sizeof buffer_bytes);
+  if (::setsockopt(fd_, SOL_SOCKET, SO_RCVBUFFORCE, &buffer_bytes, sizeof buffer_bytes) != 0) {
+    ::setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &buffer_bytes, sizeof buffer_bytes);
+  }
+  if (::setsockopt(fd_, SOL_SOCKET, SO_SNDBUFFORCE, &buffer_bytes, sizeof buffer_bytes) != 0) {
+    ::setsockopt(fd_, SOL_SOCKET, SO_SNDBUF, &buffer_bytes, sizeof buffer_bytes);
+  }
+  socklen_t opt_len = sizeof receive_buffer_bytes_;
+  ::getsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &receive_buffer_bytes_, &opt_len);
   sockaddr_in sa{};
   sa.sin_family = AF_INET;
   sa.sin_port = htons(port);

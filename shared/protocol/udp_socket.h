@@ -39,12 +39,15 @@ class UdpSocket {
   bool WaitReadable(int timeout_ms) const;
 
   uint64_t send_errors() const { return send_errors_; }
+  // The receive buffer the kernel granted (it may be smaller than asked for).
+  int receive_buffer_bytes() const { return receive_buffer_bytes_; }
 
  private:
   int fd_ = -1;
   uint16_t port_ = 0;
   std::string error_;
   uint64_t send_errors_ = 0;
+  int receive_buffer_bytes_ = 0;
   std::vector<uint8_t> buffer_;
 };
 

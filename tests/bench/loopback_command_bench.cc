@@ -37,6 +37,7 @@ void BM_CommandRoundTripLoopback(benchmark::State& state) {
     return;
   }
   std::atomic<bool> stop{false};
+  // RunRealTime blocks its caller; this thread is that caller, the benchmark's is the OCU.
   std::thread runner([&] { agent::app::RunRealTime(*agent, Duration{0}, stop); });
 
   ocu::model::VehicleLinkOptions o;
@@ -58,21 +59,34 @@ void BM_CommandRoundTripLoopback(benchmark::State& state) {
     return;
   }
   std::vector<double> latencies_us;
+  uint64_t unanswered = 0;
   for (auto _ : state) {
-    bool acked = false;
+    bool done = false, acked = false;
     const auto sent = std::chrono::steady_clock::now();
     protocol::Command hold;
     hold.type = protocol::CommandType::kHold;
-    link.SendCommand(hold, Now(), [&](protocol::RequestOutcome, const protocol::CommandAck* a) { acked = a != nullptr; });
-    while (!acked) {
+    link.SendCommand(hold, Now(), [&](protocol::RequestOutcome, const protocol::CommandAck* a) {
+      done = true;
+      acked = a != nullptr;
+    });
+    while (!done) {
       link.WaitReadable(2);
       link.Poll(Now());
+    }
+    if (!acked) {
+      ++unanswered;  // retries ran out: counted, not timed
+      continue;
     }
     latencies_us.push_back(
         std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - sent).count());
   }
   stop = true;
   runner.join();
+  state.counters["unanswered"] = static_cast<double>(unanswered);
+  if (latencies_us.empty()) {
+    state.SkipWithError("no command was answered");
+    return;
+  }
   std::sort(latencies_us.begin(), latencies_us.end());
   auto pct = [&](double p) { return latencies_us[static_cast<size_t>(p * (latencies_us.size() - 1))]; };
   state.counters["p50_us"] = pct(0.50);
