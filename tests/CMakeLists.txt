@@ -14,5 +14,5 @@ add_test(NAME agent_headless_report
 if(TARGET kestrel_ocu_link)
   add_executable(kestrel-bench bench/protocol_bench.cc bench/loopback_command_bench.cc)
   target_compile_definitions(kestrel-bench PRIVATE KESTREL_SOURCE_DIR_DEFAULT="${PROJECT_SOURCE_DIR}")
-  target_link_libraries(kestrel-bench PRIVATE kestrel_agent_core kestrel_ocu_link benchmark::benchmark benchmark::benchmark_main)
+  target_link_libraries(kestrel-bench PRIVATE kestrel_agent_core kestrel_ocu_link kestrel_testing benchmark::benchmark benchmark::benchmark_main)
 endif()

@@ -28,6 +28,10 @@ void ModeManager::Hold(const drivers::VehicleState& state, const std::string& re
   if (!was_holding) events_.push_back({protocol::Severity::kWarning, "holding position: " + reason});
 }
 
+Eigen::Vector3d ModeManager::HoldVelocity(const drivers::VehicleState& state) const {
+  return ClampVelocity(options_.hold_gain_per_s * (hold_target_m_ - state.position_m));
+}
+
 Eigen::Vector3d ModeManager::ClampVelocity(const Eigen::Vector3d& v) const {
   Eigen::Vector3d out = v;
   const double horizontal = out.head<2>().norm();
@@ -107,10 +111,10 @@ Setpoint ModeManager::Update(const drivers::VehicleState& state, Time now) {
       break;
     }
     case FlightMode::kHold:
-      sp.velocity_mps_world = ClampVelocity(options_.hold_gain_per_s * (hold_target_m_ - state.position_m));
+      sp.velocity_mps_world = HoldVelocity(state);
       break;
     case FlightMode::kTakingOff:
-      sp.velocity_mps_world = ClampVelocity(options_.hold_gain_per_s * (hold_target_m_ - state.position_m));
+      sp.velocity_mps_world = HoldVelocity(state);
       sp.velocity_mps_world.z() = options_.max_climb_mps;
       if (state.position_m.z() >= hold_target_m_.z() - kAltitudeReachedM) {
         EnterHold(state);
@@ -119,7 +123,7 @@ Setpoint ModeManager::Update(const drivers::VehicleState& state, Time now) {
       }
       break;
     case FlightMode::kLanding:
-      sp.velocity_mps_world = ClampVelocity(options_.hold_gain_per_s * (hold_target_m_ - state.position_m));
+      sp.velocity_mps_world = HoldVelocity(state);
       sp.velocity_mps_world.z() = -options_.max_climb_mps * kLandingSpeedFraction;
       if (state.on_ground) {
         mode_ = FlightMode::kLanded;

@@ -57,6 +57,8 @@ class ModeManager {
  private:
   void EnterHold(const drivers::VehicleState& state);
   Eigen::Vector3d ClampVelocity(const Eigen::Vector3d& v) const;
+  // Velocity toward the hold point: proportional to the error, within the limits.
+  Eigen::Vector3d HoldVelocity(const drivers::VehicleState& state) const;
 
   ModeOptions options_;
   protocol::FlightMode mode_;

@@ -98,7 +98,7 @@ MainWindow::MainWindow(model::LinkClient* link, const ConnectionSettings& settin
           });
   connect(link_, &model::LinkClient::eventReceived, event_log_, &widgets::EventLog::addEntry);
   connect(link_, &model::LinkClient::linkLost, this, [this] {
-    event_log_->addEntry(kCritical, tr("link LOST: no datagram from the agent for 1 s"));
+    event_log_->addEntry(kCritical, tr("link LOST: the agent has gone silent"));
   });
   connect(link_, &model::LinkClient::linkRegained, this,
           [this] { event_log_->addEntry(kInfo, tr("link regained")); });

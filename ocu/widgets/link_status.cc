@@ -77,8 +77,7 @@ void LinkStatus::RefreshState() {
   QString text = QStringLiteral("LINK ") + model::LinkClient::StateText(s);
   if (regained) text += QStringLiteral(" (REGAINED)");
   if (s == State::Lost && lost_since_.isValid()) {
-    text += QStringLiteral(" for %1 s")
-                .arg(lost_since_.elapsed() / 1000 + 1);  // +1: lost after 1 s of silence
+    text += QStringLiteral(" for %1 s").arg(lost_since_.elapsed() / 1000);  // since declared LOST
   }
   state_->setText(text);
   switch (s) {

@@ -19,14 +19,25 @@ if(KESTREL_BUILD_TESTS)
     SOURCES catalog_test.cc datagram_test.cc fragmenter_test.cc key_file_test.cc
             link_endpoint_test.cc replay_window_test.cc
     LIBS kestrel_protocol kestrel_testing)
-  kestrel_test(protocol_corruption_test SOURCES datagram_corruption_test.cc LIBS kestrel_protocol)
-  # libFuzzer target for the decoder, only when the compiler can build one.
-  if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
-    # Its own instrumented copy of the protocol sources, so libFuzzer sees the decoder's coverage.
-    add_executable(datagram_fuzzer datagram_fuzzer.cc ${KESTREL_PROTOCOL_SOURCES})
-    target_include_directories(datagram_fuzzer PRIVATE ${PROJECT_SOURCE_DIR})
-    target_compile_options(datagram_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
-    target_link_options(datagram_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
-    target_link_libraries(datagram_fuzzer PRIVATE PkgConfig::SODIUM)
+  kestrel_test(protocol_corruption_test SOURCES datagram_corruption_test.cc LIBS kestrel_protocol kestrel_testing)
+  # libFuzzer target for the decoder when clang is present (whatever compiles the rest): its own
+  # instrumented build of the protocol sources, so libFuzzer sees the decoder's coverage. A short
+  # seeded run is a test; longer runs: `datagram_fuzzer -max_total_time=600 CORPUS_DIR`.
+  find_program(KESTREL_CLANGXX NAMES clang++ clang++-14)
+  if(KESTREL_CLANGXX)
+    set(fuzz_sources ${CMAKE_CURRENT_SOURCE_DIR}/datagram_fuzzer.cc)
+    foreach(src ${KESTREL_PROTOCOL_SOURCES})
+      list(APPEND fuzz_sources ${CMAKE_CURRENT_SOURCE_DIR}/${src})
+    endforeach()
+    add_custom_command(
+      OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/datagram_fuzzer
+      COMMAND ${KESTREL_CLANGXX} -std=c++17 -g -O1 -fsanitize=fuzzer,address,undefined
+              -I${PROJECT_SOURCE_DIR} ${fuzz_sources} ${SODIUM_LDFLAGS} -o datagram_fuzzer
+      DEPENDS ${fuzz_sources}
+      COMMENT "Building the libFuzzer target datagram_fuzzer with clang"
+      VERBATIM)
+    add_custom_target(fuzzers ALL DEPENDS ${CMAKE_CURRENT_BINARY_DIR}/datagram_fuzzer)
+    add_test(NAME datagram_fuzzer_smoke
+             COMMAND ${CMAKE_CURRENT_BINARY_DIR}/datagram_fuzzer -runs=200000 -seed=1)
   endif()
 endif()

@@ -13,6 +13,7 @@
 #include "shared/protocol/datagram.h"
 #include "shared/protocol/fragmenter.h"
 #include "shared/protocol/link_endpoint.h"
+#include "shared/testing/link_test_helpers.h"
 #include "shared/testing/sample_messages.h"
 
 namespace kestrel::protocol {
@@ -26,12 +27,6 @@ constexpr int kRandomStrings = 30000;
 constexpr int kRandomPayloads = 200000;
 constexpr int kAuthenticGarbage = 30000;
 const PeerAddress kSender{0x0A000002, 14550};
-
-Key FixedKey() {
-  Key key;
-  for (size_t i = 0; i < key.size(); ++i) key[i] = static_cast<uint8_t>(i);
-  return key;
-}
 
 Bytes Encode(const Message& m) {
   Bytes b;
@@ -156,7 +151,7 @@ uint64_t Total(const std::array<uint64_t, kRejectReasonCount>& a) {
 }
 
 TEST(DatagramCorruptionTest, MutatedDatagramsNeverOpenNorDeliver) {
-  const Key key = FixedKey();
+  const Key key = testing::TestKey();
   const std::vector<Payload> payloads = ValidPayloads();
   Mutator mut(kSeed);
   size_t log_lines = 0;
@@ -211,7 +206,7 @@ TEST(DatagramCorruptionTest, MutatedDatagramsNeverOpenNorDeliver) {
 }
 
 TEST(DatagramCorruptionTest, RandomByteStringsAreRejected) {
-  const Key key = FixedKey();
+  const Key key = testing::TestKey();
   Mutator mut(kSeed + 1);
   LinkEndpoint receiver(
       ReceiverOptions(), key, [](const PeerAddress&, const Bytes&) {}, [](const std::string&) {});
@@ -291,7 +286,7 @@ TEST(DatagramCorruptionTest, DecodeFailsOrReencodesExactly) {
 TEST(DatagramCorruptionTest, AuthenticGarbageIsHandled) {
   // A key holder sending malformed payloads: decoded, rejected by reason or delivered, never a
   // crash.
-  const Key key = FixedKey();
+  const Key key = testing::TestKey();
   std::vector<Payload> payloads = ValidPayloads();
   Mutator mut(kSeed + 3);
   uint64_t sent_out = 0;

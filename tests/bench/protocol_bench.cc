@@ -11,6 +11,7 @@
 #include "shared/protocol/datagram.h"
 #include "shared/protocol/fragmenter.h"
 #include "shared/protocol/link_endpoint.h"
+#include "shared/testing/link_test_helpers.h"
 #include "shared/testing/sample_messages.h"
 
 namespace kestrel::protocol {
@@ -21,15 +22,9 @@ using Bytes = std::vector<uint8_t>;
 constexpr size_t kMaxDatagramBytes = 1200;  // the default EndpointOptions::max_datagram_bytes
 constexpr double kTargetScanRoundTripUs = 20;
 
-Key BenchKey() {
-  Key key;
-  for (size_t i = 0; i < key.size(); ++i) key[i] = static_cast<uint8_t>(i);
-  return key;
-}
-
 // What one message costs both sides, the way LinkEndpoint does it: returns the bytes on the wire.
 struct RoundTripper {
-  Key key = BenchKey();
+  Key key = kestrel::testing::TestKey();
   DatagramHeader header;
   Reassembler reassembler{ReassemblyOptions{}};
   uint32_t next_object_id = 1;
@@ -132,11 +127,11 @@ void BM_LinkEndpointLaserScan1081(benchmark::State& state) {
   EndpointOptions agent_options;
   agent_options.direction = Direction::kAgentToOcu;
   LinkEndpoint agent(
-      agent_options, BenchKey(),
+      agent_options, kestrel::testing::TestKey(),
       [&](const PeerAddress&, const Bytes& d) { in_flight.push_back(d); },
       [](const std::string&) {});
   LinkEndpoint ocu(
-      EndpointOptions{}, BenchKey(), [](const PeerAddress&, const Bytes&) {},
+      EndpointOptions{}, kestrel::testing::TestKey(), [](const PeerAddress&, const Bytes&) {},
       [](const std::string&) {});
   agent.AddPeer(ocu_address, Time{});
   const Message scan = testing::SampleLaserScan(1081);
