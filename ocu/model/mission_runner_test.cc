@@ -205,7 +205,8 @@ TEST_F(MissionRunTest, ReportsEventsFromTheAgent) {
     agent.Poll(t);
     link.Poll(t);
     runner.Tick(t);
-    if (!sent && link.state() == protocol::LinkState::kUp) {
+    // Once the agent has heard this OCU prove its session (take_control went through).
+    if (!sent && runner.steps_completed() >= 1) {
       agent.SendEvent(protocol::Severity::kWarning, "battery getting low", t);
       sent = true;
     }

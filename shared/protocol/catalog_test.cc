@@ -46,6 +46,8 @@ void Compare(const Heartbeat& a, const Heartbeat& b, FieldDiff& d) {
   d("echo_time_us", a.echo_time_us, b.echo_time_us);
   d("echo_hold_us", a.echo_hold_us, b.echo_hold_us);
   d("has_control", a.has_control, b.has_control);
+  d("challenge", a.challenge, b.challenge);
+  d("challenge_response", a.challenge_response, b.challenge_response);
 }
 void Compare(const LinkStats& a, const LinkStats& b, FieldDiff& d) {
   d("state", a.state, b.state);
@@ -231,12 +233,16 @@ TEST(CatalogGoldenTest, Heartbeat) {
   m.echo_time_us = 0x1112131415161718ull;
   m.echo_hold_us = 0x21222324;
   m.has_control = 1;
+  m.challenge = 0x3132333435363738ull;
+  m.challenge_response = 0x4142434445464748ull;
   const Bytes expected = {
       0x01, 0x00,                                      // id 1
       0x08, 0x07, 0x06, 0x05, 0x04, 0x03, 0x02, 0x01,  // sender_time_us
       0x18, 0x17, 0x16, 0x15, 0x14, 0x13, 0x12, 0x11,  // echo_time_us
       0x24, 0x23, 0x22, 0x21,                          // echo_hold_us
       0x01,                                            // has_control
+      0x38, 0x37, 0x36, 0x35, 0x34, 0x33, 0x32, 0x31,  // challenge
+      0x48, 0x47, 0x46, 0x45, 0x44, 0x43, 0x42, 0x41,  // challenge_response
   };
   EXPECT_EQ(Encode(m), expected);
   EXPECT_TRUE(Diff(m, Decode(expected).message).differing().empty());

@@ -155,19 +155,23 @@ TEST(DatagramCorruptionTest, MutatedDatagramsNeverOpenNorDeliver) {
   const std::vector<Payload> payloads = ValidPayloads();
   Mutator mut(kSeed);
   size_t log_lines = 0;
+  Bytes last_out;
   LinkEndpoint receiver(
-      ReceiverOptions(), key, [](const PeerAddress&, const Bytes&) {},
+      ReceiverOptions(), key, [&](const PeerAddress&, const Bytes& d) { last_out = d; },
       [&](const std::string&) { ++log_lines; });
   DatagramHeader h;
   h.direction = Direction::kOcuToAgent;
   h.session_id = 0x51515151;
   Time now{};
+  const uint64_t first_sequence =
+      testing::ProveSession(receiver, kSender, h.session_id, [&] { return last_out; }, now);
+  const uint64_t proof_datagrams = first_sequence - 1;
   Bytes previous;
   uint64_t originals = 0, opened_mutants = 0, delivered_by_mutants = 0, delivered = 0;
   for (int i = 0; i < kMutatedDatagrams; ++i) {
     const Payload& p = payloads[mut.Below(payloads.size())];
     h.channel = p.channel;
-    h.sequence = static_cast<uint64_t>(i) + 1;
+    h.sequence = static_cast<uint64_t>(i) + first_sequence;
     const Bytes original = SealDatagram(key, h, p.bytes.data(), p.bytes.size());
     if (previous.empty()) previous = original;
     // A splice can rebuild the other genuine datagram byte for byte: that is no mutant.
@@ -191,7 +195,7 @@ TEST(DatagramCorruptionTest, MutatedDatagramsNeverOpenNorDeliver) {
       receiver.OnDatagram(kSender, original.data(), original.size(), now);
       ++originals;
       ASSERT_EQ(Total(receiver.rejected()), rejected_before + 1) << "original " << i << " rejected";
-      ASSERT_EQ(receiver.Status(kSender)->datagrams_received, originals);
+      ASSERT_EQ(receiver.Status(kSender)->datagrams_received, originals + proof_datagrams);
       delivered += receiver.TakeReceived().size();
     }
     now += std::chrono::microseconds(500);
@@ -290,23 +294,30 @@ TEST(DatagramCorruptionTest, AuthenticGarbageIsHandled) {
   std::vector<Payload> payloads = ValidPayloads();
   Mutator mut(kSeed + 3);
   uint64_t sent_out = 0;
+  Bytes last_out;
   LinkEndpoint receiver(
-      ReceiverOptions(), key, [&](const PeerAddress&, const Bytes&) { ++sent_out; },
+      ReceiverOptions(), key,
+      [&](const PeerAddress&, const Bytes& d) {
+        ++sent_out;
+        last_out = d;
+      },
       [](const std::string&) {});
   DatagramHeader h;
   h.direction = Direction::kOcuToAgent;
   h.session_id = 0x61616161;
   Time now{};
+  const uint64_t first_sequence =
+      testing::ProveSession(receiver, kSender, h.session_id, [&] { return last_out; }, now);
   uint64_t delivered = 0;
   for (int i = 0; i < kAuthenticGarbage; ++i) {
     const Payload& base = payloads[mut.Below(payloads.size())];
     Bytes p = mut.Mutate(base.bytes, payloads[mut.Below(payloads.size())].bytes);
     if (p.size() < 2) p.resize(2);
     h.channel = static_cast<Channel>(i % 7 == 0 ? mut.Below(3) : static_cast<size_t>(base.channel));
-    h.sequence = static_cast<uint64_t>(i) + 1;
+    h.sequence = static_cast<uint64_t>(i) + first_sequence;
     const Bytes d = SealDatagram(key, h, p.data(), p.size());
     receiver.OnDatagram(kSender, d.data(), d.size(), now);
-    ASSERT_EQ(receiver.Status(kSender)->datagrams_received, static_cast<uint64_t>(i) + 1);
+    ASSERT_EQ(receiver.Status(kSender)->datagrams_received, h.sequence);
     for (const ReceivedMessage& m : receiver.TakeReceived()) {
       ++delivered;
       Bytes reencoded = Encode(m.message);

@@ -11,6 +11,11 @@ namespace {
 constexpr size_t kMaxRetiredSessions = 4096;
 constexpr size_t kAnsweredCacheSize = 256;
 constexpr double kRttSmoothing = 0.2;
+// A new session must prove it is live (echo our challenge) within this time; until then its
+// datagrams are held, up to these bounds.
+constexpr double kCandidateTimeoutS = 3.0;
+constexpr size_t kCandidateMaxDatagrams = 64;
+constexpr size_t kCandidateMaxBytes = 1u << 20;
 
 uint64_t RandomSessionId() {
   if (sodium_init() < 0) std::abort();
@@ -30,6 +35,23 @@ RejectReason ReasonFor(const DecodeResult& r) {
     default: return RejectReason::kBadValue;
   }
 }
+
+// A session heard from a peer's address that has not yet echoed our challenge: a restarted peer,
+// or a recording played back. Its datagrams wait here; only the live one ever gets the echo.
+struct CandidateSession {
+  struct Held {
+    Channel channel;
+    size_t datagram_bytes;
+    std::vector<uint8_t> payload;
+  };
+  uint64_t session = 0;
+  ReplayWindow replay;
+  uint64_t first_sequence = 0;
+  uint64_t challenge = 0;  // the candidate's own challenge to us
+  Time first_seen{};
+  std::vector<Held> held;
+  size_t held_bytes = 0;
+};
 
 }  // namespace
 
@@ -63,8 +85,11 @@ struct LinkEndpoint::Peer {
   Time next_heartbeat{};
   Time next_stats{};
 
-  // Receiving side.
+  // Receiving side. rx_session is the peer's session that proved live (0: none yet).
   uint64_t rx_session = 0;
+  std::optional<CandidateSession> candidate;  // see CandidateSession
+  uint64_t challenge = RandomSessionId();  // what a new session of this peer must echo
+  uint64_t peer_challenge = 0;             // the peer's challenge to our session, which we echo
   ReplayWindow replay;
   std::unique_ptr<Reassembler> reassembler;
   std::map<uint32_t, Answered> answered;
@@ -174,19 +199,7 @@ void LinkEndpoint::OnDatagram(const PeerAddress& from, const uint8_t* data, size
   }
 
   if (h.session_id != peer->rx_session) {
-    if (peer->rx_session != 0) {
-      log_("link: peer " + from.ToString() + " started a new session");
-      RetireSession(peer->rx_session);
-    }
-    peer->rx_session = h.session_id;
-    session_addresses_[h.session_id] = from;
-    peer->replay = ReplayWindow();
-    peer->reassembler = std::make_unique<Reassembler>(options_.reassembly);
-    peer->status.bulk = ReassemblyStats{};
-    peer->answered.clear();
-    peer->last_heartbeat_sender_us.reset();
-    peer->window_start_highest = h.sequence - 1;
-    peer->window_received = 0;
+    return OnCandidateDatagram(*peer, h, std::move(opened->payload), size, now);
   }
   if (!peer->replay.Check(h.sequence)) return Reject(from, peer, RejectReason::kReplay, now);
   peer->replay.Accept(h.sequence);
@@ -197,6 +210,78 @@ void LinkEndpoint::OnDatagram(const PeerAddress& from, const uint8_t* data, size
   peer->window_rx_bytes[static_cast<int>(h.channel)] += size;
   HandlePayload(*peer, h.channel, opened->payload, now);
   UpdateState(*peer, now);
+}
+
+void LinkEndpoint::OnCandidateDatagram(Peer& peer, const DatagramHeader& h,
+                                       std::vector<uint8_t> payload, size_t datagram_bytes, Time now) {
+  if (!peer.candidate || peer.candidate->session != h.session_id) {
+    if (peer.candidate) DropCandidate(peer, "replaced by another", now);
+    peer.candidate.emplace();
+    peer.candidate->session = h.session_id;
+    peer.candidate->first_sequence = h.sequence;
+    peer.candidate->first_seen = now;
+    session_addresses_[h.session_id] = peer.address;
+  }
+  CandidateSession& c = *peer.candidate;
+  if (!c.replay.Check(h.sequence)) return Reject(peer.address, &peer, RejectReason::kReplay, now);
+  c.replay.Accept(h.sequence);
+  if (c.held.size() >= kCandidateMaxDatagrams || c.held_bytes + payload.size() > kCandidateMaxBytes) {
+    return Reject(peer.address, &peer, RejectReason::kReplay, now);  // an unproven session's flood
+  }
+
+  bool proven = false;
+  uint16_t id = 0;
+  std::memcpy(&id, payload.data(), 2);
+  if (id == static_cast<uint16_t>(MessageId::kHeartbeat)) {
+    const DecodeResult decoded = DecodeMessage(payload.data(), payload.size());
+    if (const auto* hb = std::get_if<Heartbeat>(&decoded.message)) {
+      c.challenge = hb->challenge;
+      proven = hb->challenge_response == peer.challenge;
+      // With no live session yet, answer the candidate's challenge at once: both sides of a
+      // fresh link need the other's echo, and waiting for the heartbeat period costs 100 ms.
+      if (peer.rx_session == 0 && hb->challenge != 0 && hb->challenge != peer.peer_challenge) {
+        peer.peer_challenge = hb->challenge;
+        SendHeartbeat(peer, now);
+      }
+    }
+  }
+  c.held_bytes += payload.size();
+  c.held.push_back({h.channel, datagram_bytes, std::move(payload)});
+  if (proven) PromoteCandidate(peer, now);
+}
+
+void LinkEndpoint::PromoteCandidate(Peer& peer, Time now) {
+  CandidateSession c = std::move(*peer.candidate);
+  peer.candidate.reset();
+  if (peer.rx_session != 0) {
+    log_("link: peer " + peer.address.ToString() + " started a new session");
+    RetireSession(peer.rx_session);
+  }
+  peer.rx_session = c.session;
+  peer.replay = c.replay;
+  peer.reassembler = std::make_unique<Reassembler>(options_.reassembly);
+  peer.status.bulk = ReassemblyStats{};
+  peer.answered.clear();
+  peer.last_heartbeat_sender_us.reset();
+  peer.window_start_highest = c.first_sequence - 1;
+  peer.window_received = 0;
+  if (c.challenge != 0) peer.peer_challenge = c.challenge;
+  for (CandidateSession::Held& d : c.held) {
+    peer.status.last_heard = now;
+    ++peer.status.datagrams_received;
+    ++peer.window_received;
+    peer.window_rx_bytes[static_cast<int>(d.channel)] += d.datagram_bytes;
+    HandlePayload(peer, d.channel, d.payload, now);
+  }
+  UpdateState(peer, now);
+}
+
+void LinkEndpoint::DropCandidate(Peer& peer, const std::string& why, Time now) {
+  const size_t held = peer.candidate->held.size();
+  log_("link: session from " + peer.address.ToString() + " " + why + " without proving it is live (" +
+       std::to_string(held) + " datagram(s) dropped; a recording played back?)");
+  for (size_t i = 0; i < held; ++i) Reject(peer.address, &peer, RejectReason::kReplay, now);
+  peer.candidate.reset();
 }
 
 void LinkEndpoint::HandlePayload(Peer& peer, Channel channel, const std::vector<uint8_t>& payload,
@@ -226,6 +311,7 @@ void LinkEndpoint::HandleMessage(Peer& peer, Channel channel, Message message, T
   if (const auto* hb = std::get_if<Heartbeat>(&message)) {
     peer.last_heartbeat_sender_us = hb->sender_time_us;
     peer.last_heartbeat_received = now;
+    if (hb->challenge != 0) peer.peer_challenge = hb->challenge;
     peer.status.peer_says_we_have_control = hb->has_control != 0;
     if (hb->echo_time_us != 0) {
       const double rtt_ms =
@@ -358,7 +444,9 @@ void LinkEndpoint::SetControlFlag(const PeerAddress& to, bool has_control) {
 
 std::vector<PeerAddress> LinkEndpoint::Peers() const {
   std::vector<PeerAddress> out;
-  for (const auto& [addr, peer] : peers_) out.push_back(addr);
+  for (const auto& [addr, peer] : peers_) {
+    if (peer->added_by_user || peer->rx_session != 0) out.push_back(addr);
+  }
   return out;
 }
 
@@ -375,6 +463,8 @@ void LinkEndpoint::SendHeartbeat(Peer& peer, Time now) {
     hb.echo_hold_us = static_cast<uint32_t>(ToMicros(now - peer.last_heartbeat_received));
   }
   hb.has_control = peer.control_flag ? 1 : 0;
+  hb.challenge = peer.challenge;
+  hb.challenge_response = peer.peer_challenge;
   Send(peer.address, hb, now);
 }
 
@@ -448,6 +538,14 @@ void LinkEndpoint::Update(Time now) {
   for (auto it = peers_.begin(); it != peers_.end();) {
     Peer& peer = *it->second;
     UpdateState(peer, now);
+    if (peer.candidate && ToSeconds(now - peer.candidate->first_seen) > kCandidateTimeoutS) {
+      DropCandidate(peer, "timed out", now);
+    }
+    if (!peer.added_by_user && peer.rx_session == 0 && !peer.candidate) {
+      for (auto& [id, p] : peer.pending) timed_out.push_back(std::move(p.done));
+      it = peers_.erase(it);  // it never proved live: nothing to remember
+      continue;
+    }
     if (!peer.added_by_user && peer.status.state == LinkState::kLost &&
         ToSeconds(now - *peer.status.last_heard) > options_.forget_peer_after_s) {
       log_("link: forgetting peer " + peer.address.ToString());

@@ -115,6 +115,7 @@ class LinkEndpoint {
   // Sets the has_control flag this endpoint puts in its heartbeats to peer.
   void SetControlFlag(const PeerAddress& peer, bool has_control);
 
+  // The peers added by the application and those whose session proved live.
   std::vector<PeerAddress> Peers() const;
   // Status of one peer, or nullptr when unknown.
   const PeerStatus* Status(const PeerAddress& peer) const;
@@ -127,6 +128,11 @@ class LinkEndpoint {
   Peer* FindPeer(const PeerAddress& addr);
   Peer& CreatePeer(const PeerAddress& addr, bool added_by_user, Time now);
   void Reject(const PeerAddress& from, Peer* peer, RejectReason reason, Time now);
+  // A datagram of a session that has not proven live yet: held until it echoes our challenge.
+  void OnCandidateDatagram(Peer& peer, const DatagramHeader& h, std::vector<uint8_t> payload,
+                           size_t datagram_bytes, Time now);
+  void PromoteCandidate(Peer& peer, Time now);
+  void DropCandidate(Peer& peer, const std::string& why, Time now);
   void HandlePayload(Peer& peer, Channel channel, const std::vector<uint8_t>& payload, Time now);
   void HandleMessage(Peer& peer, Channel channel, Message message, Time now);
   void Transmit(Peer& peer, Channel channel, const std::vector<uint8_t>& encoded, Time now);

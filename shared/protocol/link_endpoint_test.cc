@@ -108,9 +108,9 @@ TEST(LinkEndpointTest, MeasuresRoundTripTime) {
 TEST(LinkEndpointTest, MeasuresByteRates) {
   LinkPair link;
   link.RunFor(milliseconds(2500));
-  // Agent to OCU on telemetry: 10 heartbeats (23 + 32 bytes) and one LinkStats (39 + 32) a second.
-  EXPECT_NEAR(link.ocu_status().rx_bytes_per_s[static_cast<int>(Channel::kTelemetry)], 621, 60);
-  EXPECT_NEAR(link.ocu_status().tx_bytes_per_s[static_cast<int>(Channel::kTelemetry)], 621, 60);
+  // Agent to OCU on telemetry: 10 heartbeats (39 + 32 bytes) and one LinkStats (39 + 32) a second.
+  EXPECT_NEAR(link.ocu_status().rx_bytes_per_s[static_cast<int>(Channel::kTelemetry)], 781, 60);
+  EXPECT_NEAR(link.ocu_status().tx_bytes_per_s[static_cast<int>(Channel::kTelemetry)], 781, 60);
   EXPECT_EQ(link.ocu_status().rx_bytes_per_s[static_cast<int>(Channel::kBulk)], 0);
 }
 
@@ -394,6 +394,57 @@ TEST(LinkEndpointTest, ReplayedDatagramIsRejected) {
   EXPECT_EQ(TotalRejected(link.ocu()), 2u);
 }
 
+// The OCU's datagrams of one whole run, as an eavesdropper records them.
+std::vector<Bytes> RecordOcuRun() {
+  LinkPair earlier;
+  earlier.RunFor(milliseconds(300));
+  Command c = testing::SampleCommand();
+  c.type = CommandType::kTakeControl;
+  earlier.ocu().SendRequest(earlier.agent_address(), c, earlier.now(), nullptr);
+  earlier.RunFor(milliseconds(300));
+  EXPECT_EQ(CountReceived<Command>(earlier.agent_received()), 1);
+  std::vector<Bytes> recording;
+  for (const SentDatagram& d : earlier.history()) {
+    if (d.from == earlier.ocu_address()) recording.push_back(d.data);
+  }
+  return recording;
+}
+
+TEST(LinkEndpointTest, ARecordingOfAnEarlierRunIsNeverDelivered) {
+  const std::vector<Bytes> recording = RecordOcuRun();
+  ASSERT_GT(recording.size(), 3u);
+  // A freshly started agent (its challenge is new) hears the whole recording played back.
+  LinkPair link;
+  for (const Bytes& d : recording) link.DeliverToAgent(link.ocu_address(), d);
+  EXPECT_TRUE(link.agent_received().empty());
+  ASSERT_NE(link.agent_status(), nullptr);
+  EXPECT_EQ(link.agent_status()->state, LinkState::kConnecting);  // heard, never proven live
+  EXPECT_TRUE(link.agent().Peers().empty());
+  // The live OCU still comes up, and its own commands get through.
+  link.RunFor(milliseconds(500));
+  EXPECT_EQ(link.agent_status()->state, LinkState::kUp);
+  Command c = testing::SampleCommand();
+  link.ocu().SendRequest(link.agent_address(), c, link.now(), nullptr);
+  link.RunFor(milliseconds(100));
+  EXPECT_EQ(CountReceived<Command>(link.agent_received()), 1);  // its own, not the recorded one
+}
+
+TEST(LinkEndpointTest, AReplayedSessionCannotDisplaceTheLiveOne) {
+  const std::vector<Bytes> recording = RecordOcuRun();
+  LinkPair link;
+  link.RunFor(milliseconds(500));
+  ASSERT_EQ(link.agent_status()->state, LinkState::kUp);
+  for (const Bytes& d : recording) link.DeliverToAgent(link.ocu_address(), d);  // spoofed source
+  EXPECT_EQ(CountReceived<Command>(link.agent_received()), 0);
+  link.RunFor(seconds(4));  // the recorded session never proves live and is dropped
+  EXPECT_EQ(link.agent_status()->state, LinkState::kUp);
+  EXPECT_GE(Rejected(link.agent(), RejectReason::kReplay), 1u);
+  Command c = testing::SampleCommand();
+  link.ocu().SendRequest(link.agent_address(), c, link.now(), nullptr);
+  link.RunFor(milliseconds(100));
+  EXPECT_EQ(CountReceived<Command>(link.agent_received()), 1);
+}
+
 TEST(LinkEndpointTest, SessionIsBoundToItsAddress) {
   LinkPair link;
   link.RunFor(milliseconds(300));
@@ -461,7 +512,14 @@ TEST(LinkEndpointTest, AuthenticButMalformedPayloadsAreRejectedByReason) {
   LinkPair link;
   const PeerAddress sender{0x0A000009, 777};
   const uint64_t session = 0x5555;
-  uint64_t seq = 0;
+  uint64_t seq = testing::ProveSession(link.agent(), sender, session, [&] {
+                   for (auto it = link.history().rbegin(); it != link.history().rend(); ++it) {
+                     if (it->to == sender) return it->data;
+                   }
+                   return Bytes{};
+                 }, Time{}) - 1;
+  ASSERT_NE(link.agent().Status(sender), nullptr);
+  ASSERT_EQ(link.agent().Status(sender)->datagrams_received, 2u);  // the session is proven
   auto deliver = [&](Channel c, const Bytes& payload) {
     link.DeliverToAgent(sender, SealAs(session, ++seq, c, payload));
   };

@@ -21,16 +21,20 @@ enum class LinkState : uint8_t { kConnecting = 0, kUp = 1, kDegraded = 2, kLost 
 inline bool IsValid(LinkState s) { return static_cast<uint8_t>(s) <= 3; }
 const char* ToString(LinkState s);
 
-// Sent by each side at 10 Hz; the echo fields let the peer measure the round trip.
+// Sent by each side at 10 Hz; the echo fields let the peer measure the round trip, and the
+// challenge fields prove that a new session is live rather than a recording played back.
 struct Heartbeat {
   uint64_t sender_time_us = 0;       // sender's clock when sent
   uint64_t echo_time_us = 0;         // sender_time_us of the last heartbeat received from the peer
   uint32_t echo_hold_us = 0;         // how long that heartbeat was held before this echo
   uint8_t has_control = 0;           // agent to OCU: 1 when this OCU holds the control lease
+  uint64_t challenge = 0;            // random, per peer: the peer's sessions must echo it
+  uint64_t challenge_response = 0;   // the peer's challenge, echoed
 
   template <class S, class F>
   static void Fields(S& s, F& f) {
     f(s.sender_time_us); f(s.echo_time_us); f(s.echo_hold_us); f(s.has_control);
+    f(s.challenge); f(s.challenge_response);
   }
 };
 

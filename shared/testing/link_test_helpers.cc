@@ -20,6 +20,32 @@ protocol::Message PeekMessage(const std::vector<uint8_t>& datagram, protocol::Di
   return std::move(decoded.message);
 }
 
+uint64_t ProveSession(protocol::LinkEndpoint& receiver, const protocol::PeerAddress& from,
+                      uint64_t session,
+                      const std::function<std::vector<uint8_t>()>& last_sent_to_sender, Time now) {
+  auto send_heartbeat = [&](uint64_t sequence, const protocol::Heartbeat& hb) {
+    protocol::DatagramHeader h;
+    h.channel = protocol::Channel::kTelemetry;
+    h.direction = protocol::Direction::kOcuToAgent;
+    h.session_id = session;
+    h.sequence = sequence;
+    std::vector<uint8_t> payload;
+    protocol::EncodeMessage(hb, &payload);
+    const std::vector<uint8_t> d = protocol::SealDatagram(TestKey(), h, payload.data(), payload.size());
+    receiver.OnDatagram(from, d.data(), d.size(), now);
+  };
+  protocol::Heartbeat hello;
+  hello.challenge = 0x0C0C0C0C;
+  send_heartbeat(1, hello);
+  const protocol::Message answer = PeekMessage(last_sent_to_sender(), protocol::Direction::kAgentToOcu);
+  protocol::Heartbeat proof;
+  proof.challenge = hello.challenge;
+  if (const auto* hb = std::get_if<protocol::Heartbeat>(&answer)) proof.challenge_response = hb->challenge;
+  send_heartbeat(2, proof);
+  receiver.TakeReceived();
+  return 3;
+}
+
 LinkPair::LinkPair(const LinkPairOptions& options)
     : options_(options), delay_(options.one_way_delay), rng_(options.seed) {
   protocol::EndpointOptions agent_options = options_.agent;

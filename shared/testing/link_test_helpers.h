@@ -22,6 +22,14 @@ protocol::Key TestKey();
 // when it does not open or decode (fragments also give monostate).
 protocol::Message PeekMessage(const std::vector<uint8_t>& datagram, protocol::Direction direction);
 
+// Proves a hand-sealed session (OCU to agent, sealed with TestKey) live to receiver, as a real
+// peer's first heartbeats do: a heartbeat with sequence 1 makes the receiver answer with its
+// challenge, which a heartbeat with sequence 2 echoes. last_sent_to_sender returns the receiver's
+// latest datagram to `from`. Returns the next free sequence number (3).
+uint64_t ProveSession(protocol::LinkEndpoint& receiver, const protocol::PeerAddress& from,
+                      uint64_t session,
+                      const std::function<std::vector<uint8_t>()>& last_sent_to_sender, Time now);
+
 // One datagram handed to a SendFn.
 struct SentDatagram {
   protocol::PeerAddress from;

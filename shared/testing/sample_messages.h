@@ -18,6 +18,8 @@ inline protocol::Heartbeat SampleHeartbeat() {
   m.echo_time_us = 1234567000000ull;
   m.echo_hold_us = 4321;
   m.has_control = 1;
+  m.challenge = 0x1122334455667788ull;
+  m.challenge_response = 0x8877665544332211ull;
   return m;
 }
 
