@@ -123,7 +123,7 @@ BENCHMARK(BM_LaserScan1081EncodeDecode);
 // The whole receive path of LinkEndpoint (replay window, reassembly, statistics) on top.
 void BM_LinkEndpointLaserScan1081(benchmark::State& state) {
   const PeerAddress agent_address{0x0A000001, 1}, ocu_address{0x0A000002, 2};
-  std::vector<Bytes> in_flight;
+  std::vector<Bytes> in_flight, to_agent;
   EndpointOptions agent_options;
   agent_options.direction = Direction::kAgentToOcu;
   LinkEndpoint agent(
@@ -131,18 +131,34 @@ void BM_LinkEndpointLaserScan1081(benchmark::State& state) {
       [&](const PeerAddress&, const Bytes& d) { in_flight.push_back(d); },
       [](const std::string&) {});
   LinkEndpoint ocu(
-      EndpointOptions{}, kestrel::testing::TestKey(), [](const PeerAddress&, const Bytes&) {},
+      EndpointOptions{}, kestrel::testing::TestKey(),
+      [&](const PeerAddress&, const Bytes& d) { to_agent.push_back(d); },
       [](const std::string&) {});
-  agent.AddPeer(ocu_address, Time{});
+  ocu.AddPeer(agent_address, Time{});
+  // The sessions prove themselves live (challenge and response) before anything is delivered.
+  Time now{};
+  for (int i = 0; i < 10; ++i, now += std::chrono::milliseconds(10)) {
+    ocu.Update(now);
+    agent.Update(now);
+    for (const Bytes& d : to_agent) agent.OnDatagram(ocu_address, d.data(), d.size(), now);
+    for (const Bytes& d : in_flight) ocu.OnDatagram(agent_address, d.data(), d.size(), now);
+    to_agent.clear();
+    in_flight.clear();
+  }
+  if (ocu.Status(agent_address)->state != LinkState::kUp) {
+    state.SkipWithError("link did not come up");
+    return;
+  }
+  ocu.TakeReceived();
   const Message scan = testing::SampleLaserScan(1081);
   size_t delivered = 0, wire_bytes = 0;
   for (auto _ : state) {
     in_flight.clear();
-    agent.Send(ocu_address, scan, Time{});
+    agent.Send(ocu_address, scan, now);
     wire_bytes = 0;
     for (const Bytes& d : in_flight) {
       wire_bytes += d.size();
-      ocu.OnDatagram(agent_address, d.data(), d.size(), Time{});
+      ocu.OnDatagram(agent_address, d.data(), d.size(), now);
     }
     delivered += ocu.TakeReceived().size();
   }
