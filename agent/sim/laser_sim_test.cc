@@ -4,19 +4,13 @@
 
 #include <cmath>
 
-#include "shared/testing/test_files.h"
+#include "agent/sim/shipped_room_for_tests.h"
 
 namespace kestrel::agent::sim {
 namespace {
 
-World LoadRoom() {
-  World w;
-  EXPECT_EQ(LoadWorld(kestrel::testing::SourcePath("resources/worlds/room.yaml"), 0.35, &w), "");
-  return w;
-}
-
 TEST(LaserSimTest, GeometryOfAScanMatchesTheRoom) {
-  const World w = LoadRoom();
+  const World w = LoadShippedRoom();
   LaserSimOptions o;
   o.noise_stddev_m = 0;
   LaserSim laser(o, &w, 1);
@@ -34,7 +28,7 @@ TEST(LaserSimTest, GeometryOfAScanMatchesTheRoom) {
 }
 
 TEST(LaserSimTest, NoiseIsSeededAndBounded) {
-  const World w = LoadRoom();
+  const World w = LoadShippedRoom();
   LaserSim a(LaserSimOptions{}, &w, 7), b(LaserSimOptions{}, &w, 7), c(LaserSimOptions{}, &w, 8);
   a.Sample(Time{}, {2, 2}, 0.3);
   b.Sample(Time{}, {2, 2}, 0.3);
@@ -51,7 +45,7 @@ TEST(LaserSimTest, NoiseIsSeededAndBounded) {
 }
 
 TEST(LaserSimTest, BeyondRangeIsInfinity) {
-  const World w = LoadRoom();
+  const World w = LoadShippedRoom();
   LaserSimOptions o;
   o.range_max_m = 5.0;
   o.noise_stddev_m = 0;

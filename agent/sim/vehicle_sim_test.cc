@@ -3,16 +3,10 @@
 #include <gtest/gtest.h>
 
 
-#include "shared/testing/test_files.h"
+#include "agent/sim/shipped_room_for_tests.h"
 
 namespace kestrel::agent::sim {
 namespace {
-
-World LoadRoom() {
-  World w;
-  EXPECT_EQ(LoadWorld(kestrel::testing::SourcePath("resources/worlds/room.yaml"), 0.35, &w), "");
-  return w;
-}
 
 // Runs the vehicle for seconds at 200 Hz with a constant setpoint.
 void Fly(VehicleSim& v, Time* now, double seconds, const Eigen::Vector3d& velocity) {
@@ -24,7 +18,7 @@ void Fly(VehicleSim& v, Time* now, double seconds, const Eigen::Vector3d& veloci
 }
 
 TEST(VehicleSimTest, FirstOrderResponseToAVelocitySetpoint) {
-  const World w = LoadRoom();
+  const World w = LoadShippedRoom();
   VehicleSim v(VehicleSimOptions{}, &w);
   Time now{};
   Fly(v, &now, 0.3, {1, 0, 0});  // one time constant
@@ -37,7 +31,7 @@ TEST(VehicleSimTest, FirstOrderResponseToAVelocitySetpoint) {
 }
 
 TEST(VehicleSimTest, NeverPassesThroughAWallAndRecordsTheContact) {
-  const World w = LoadRoom();
+  const World w = LoadShippedRoom();
   VehicleSim v(VehicleSimOptions{}, &w);
   Time now{};
   Fly(v, &now, 6.0, {-2, 0, 0});  // into the x = 0 wall at 2 m/s
@@ -50,7 +44,7 @@ TEST(VehicleSimTest, NeverPassesThroughAWallAndRecordsTheContact) {
 }
 
 TEST(VehicleSimTest, FloorAndCeilingBoundTheAltitude) {
-  const World w = LoadRoom();
+  const World w = LoadShippedRoom();
   VehicleSim v(VehicleSimOptions{}, &w);
   Time now{};
   Fly(v, &now, 5.0, {0, 0, -1});

@@ -98,13 +98,8 @@ void LinkClient::Poll(Time now) {
   if (changes.telemetry) Q_EMIT telemetryChanged();
   if (changes.scan) Q_EMIT scanChanged();
   if (changes.events) {
-    const auto& events = link_->events();
-    const uint64_t fresh = link_->events_received() - events_seen_;
-    events_seen_ = link_->events_received();
-    const size_t first = events.size() - std::min<uint64_t>(fresh, events.size());
-    for (size_t i = first; i < events.size(); ++i) {
-      Q_EMIT eventReceived(static_cast<int>(events[i].severity),
-                           QString::fromStdString(events[i].text));
+    for (const protocol::Event& e : link_->EventsSince(&events_seen_)) {
+      Q_EMIT eventReceived(static_cast<int>(e.severity), QString::fromStdString(e.text));
     }
   }
   if (auto_take_control_ && !auto_take_control_sent_ && state_ == State::Up) {
@@ -128,8 +123,8 @@ void LinkClient::UpdateProperties() {
   bool control = false;
   if (link_) {
     const protocol::PeerStatus& s = link_->status();
-    for (double v : s.rx_bytes_per_s) rx += v;
-    for (double v : s.tx_bytes_per_s) tx += v;
+    rx = TotalBytesPerSecond(s.rx_bytes_per_s);
+    tx = TotalBytesPerSecond(s.tx_bytes_per_s);
     rtt = s.rtt_ms;
     loss = s.loss_percent;
     // A lease heard over a lost link is stale: the agent has most likely revoked it.

@@ -376,13 +376,8 @@ void MissionRunner::TrackTelemetry() {
 }
 
 void MissionRunner::PrintNewEvents() {
-  const uint64_t total = link_->events_received();
-  if (total == events_seen_) return;
-  const auto& events = link_->events();
-  const uint64_t fresh = std::min<uint64_t>(total - events_seen_, events.size());
-  events_seen_ = total;
-  for (size_t i = events.size() - fresh; i < events.size(); ++i) {
-    print_(std::string("event [") + protocol::ToString(events[i].severity) + "] " + events[i].text);
+  for (const protocol::Event& e : link_->EventsSince(&events_seen_)) {
+    print_(std::string("event [") + protocol::ToString(e.severity) + "] " + e.text);
   }
 }
 
@@ -407,9 +402,8 @@ void MissionRunner::Finish(Time now) {
 
 void MissionRunner::PrintSummary(Time now) {
   const protocol::PeerStatus& s = link_->status();
-  double rx = 0, tx = 0;
-  for (double v : s.rx_bytes_per_s) rx += v;
-  for (double v : s.tx_bytes_per_s) tx += v;
+  const double rx = TotalBytesPerSecond(s.rx_bytes_per_s);
+  const double tx = TotalBytesPerSecond(s.tx_bytes_per_s);
   print_("summary:");
   print_(std::string("  result: ") +
          (phase_ == Phase::kDone ? "completed" : "FAILED (" + failure_ + ")") + ", " +

@@ -86,6 +86,12 @@ PollChanges VehicleLink::Poll(Time now) {
   return changes;
 }
 
+std::vector<protocol::Event> VehicleLink::EventsSince(uint64_t* seen) const {
+  const uint64_t fresh = std::min<uint64_t>(events_received_ - *seen, events_.size());
+  *seen = events_received_;
+  return std::vector<protocol::Event>(events_.end() - static_cast<std::ptrdiff_t>(fresh), events_.end());
+}
+
 void VehicleLink::SendVelocity(float forward_mps, float left_mps, float up_mps, float yaw_rate_radps,
                                Time now, AckFn done) {
   protocol::Command c;

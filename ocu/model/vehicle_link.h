@@ -3,11 +3,13 @@
 // a UDP socket and a LinkEndpoint, the latest vehicle state, the events, the parameters and the
 // control lease. The Qt models (link_client.h) wrap it for the widgets.
 
+#include <array>
 #include <deque>
 #include <functional>
 #include <map>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "shared/protocol/link_endpoint.h"
 #include "shared/protocol/udp_socket.h"
@@ -29,6 +31,13 @@ struct PollChanges {
   bool events = false;
   bool params = false;
 };
+
+// Sum of a per-channel rate (bytes/s), for displays that show one figure.
+inline double TotalBytesPerSecond(const std::array<double, protocol::kChannelCount>& rates) {
+  double total = 0;
+  for (double v : rates) total += v;
+  return total;
+}
 
 class VehicleLink {
  public:
@@ -78,6 +87,9 @@ class VehicleLink {
   uint64_t telemetry_received() const { return telemetry_received_; }
   // Events received since construction, including ones already dropped from events().
   uint64_t events_received() const { return events_received_; }
+  // Returns the events received since *seen events had been taken, and moves *seen on (events
+  // older than the kept window are gone; what is returned is what is still kept).
+  std::vector<protocol::Event> EventsSince(uint64_t* seen) const;
   const protocol::LinkEndpoint& endpoint() const { return endpoint_; }
 
  private:
