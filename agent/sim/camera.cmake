@@ -12,5 +12,5 @@ target_link_libraries(kestrel_sim_camera PUBLIC kestrel_config kestrel_geometry 
 if(KESTREL_BUILD_TESTS)
   kestrel_test(sim_camera_test
     SOURCES sim/camera_sim_test.cc sim/aravis_fake_camera_test.cc
-    LIBS kestrel_sim_camera kestrel_testing)
+    LIBS kestrel_sim_camera kestrel_sim_world kestrel_testing)
 endif()

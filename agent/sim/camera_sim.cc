@@ -303,11 +303,9 @@ std::string CameraSim::RenderFromPoses(const CameraFrameRequest& request,
   float max_motion = 0;
 
   // Pass 1: the sharp image at mid-exposure, in electrons (before noise), and each pixel's motion.
-  // Casts the ray of readout pixel (i, j) and shades it; returns the hit for the coherence test.
-  auto shade_hit = [&](int i, int j, const std::optional<SurfaceHit>& hit) -> void {
+  // Shades readout pixel (i, j) from what its ray met (nullptr: nothing).
+  auto shade_hit = [&](int i, int j, const SurfaceHit* hit) -> void {
     const size_t p = static_cast<size_t>(j) * w + i;
-    const double x = column_x_[i], y = row_y_[j];
-    const double inv_norm = 1.0 / std::sqrt(1.0 + x * x + y * y);
     float* rad = &radiance_[p * channels];
     if (!hit) {
       for (int c = 0; c < channels; ++c) rad[c] = 0;
@@ -324,6 +322,8 @@ std::string CameraSim::RenderFromPoses(const CameraFrameRequest& request,
       const float d2 = to_led.squaredNorm();
       if (cos_d > 0) irradiance += cos_d / (d2 * std::sqrt(d2));
     }
+    const double x = column_x_[i], y = row_y_[j];
+    const double inv_norm = 1.0 / std::sqrt(1.0 + x * x + y * y);
     const float cos2 = static_cast<float>(inv_norm * inv_norm);
     const float e = light_scale * irradiance * cos2 * cos2;
     const Eigen::Vector3f& a = hit->albedo_rgb;
@@ -347,94 +347,68 @@ std::string CameraSim::RenderFromPoses(const CameraFrameRequest& request,
       max_motion = std::max(max_motion, std::max(std::abs(dx), std::abs(dy)));
     }
   };
-  auto shade = [&](int i, int j) -> std::optional<SurfaceHit> {
+  // Casts the ray of readout pixel (i, j) on its own.
+  auto cast = [&](int i, int j) -> std::optional<SurfaceHit> {
     const double x = column_x_[i], y = row_y_[j];
     const double inv_norm = 1.0 / std::sqrt(1.0 + x * x + y * y);
     const Eigen::Vector3d dir = (rot.col(0) * x + rot.col(1) * y + rot.col(2)) * inv_norm;
-    std::optional<SurfaceHit> hit = world_->CastRay(origin, dir, options_.max_range_m);
-    shade_hit(i, j, hit);
-    return hit;
+    return world_->CastRay(origin, dir, options_.max_range_m);
+  };
+  auto shade = [&](int i, int j) {
+    const std::optional<SurfaceHit> hit = cast(i, j);
+    shade_hit(i, j, hit ? &*hit : nullptr);
+  };
+  // The rays are linear in the pixel indices (the readout is an affine map of the sensor), so the
+  // world casts them a band of rows at a time and shares work between neighbours. Each band
+  // starts with the last row of the band above (copied, not cast again): blocks straddling the
+  // band's edge need both. Calls row_done(r, hits, mask) for each of the band's own rows.
+  constexpr int kBand = 8;
+  auto cast_bands = [&](int columns, int rows_total, int row_stride,
+                        const Eigen::Vector3d& step_column, const Eigen::Vector3d& step_row,
+                        const auto& row_done) {
+    const size_t band_size = static_cast<size_t>(kBand + 1) * columns;
+    if (band_hits_.size() < band_size) {
+      band_hits_.resize(band_size);
+      band_mask_.resize(band_size);
+    }
+    for (int r0 = 0; r0 < rows_total; r0 += kBand) {
+      const int rows = std::min(kBand + 1, rows_total - r0);
+      int first_row = 0;
+      if (r0 > 0) {
+        std::copy_n(&band_hits_[static_cast<size_t>(kBand) * columns], columns, &band_hits_[0]);
+        std::copy_n(&band_mask_[static_cast<size_t>(kBand) * columns], columns, &band_mask_[0]);
+        first_row = 1;
+      }
+      const Eigen::Vector3d corner =
+          rot.col(0) * column_x_[0] + rot.col(1) * row_y_[r0 * row_stride] + rot.col(2);
+      world_->CastGrid(origin, corner, step_column, step_row, columns, rows, options_.max_range_m,
+                       band_hits_.data(), band_mask_.data(), first_row);
+      for (int r = 0; r < std::min(kBand, rows); ++r) {
+        row_done(r0 + r, &band_hits_[static_cast<size_t>(r) * columns],
+                 &band_mask_[static_cast<size_t>(r) * columns]);
+      }
+    }
   };
 
   const bool interpolate = options_.interpolate_binned && binned > 1 && w >= 3 && h >= 3;
   if (!interpolate) {
-    // The rays are linear in the pixel indices (the readout is an affine map of the sensor), so
-    // the world casts them a band of rows at a time and shares work between neighbours.
-    constexpr int kBand = 8;
-    if (band_hits_.size() < static_cast<size_t>(kBand + 1) * w) {
-      band_hits_.resize(static_cast<size_t>(kBand + 1) * w);
-      band_mask_.resize(static_cast<size_t>(kBand + 1) * w);
-    }
     const double dx = w > 1 ? column_x_[1] - column_x_[0] : 0,
                  dy = h > 1 ? row_y_[1] - row_y_[0] : 0;
-    const Eigen::Vector3d step_column = rot.col(0) * dx, step_row = rot.col(1) * dy;
-    for (int j0 = 0; j0 < h; j0 += kBand) {
-      // One row of overlap, so that blocks straddling the band's edge have their corners.
-      const int rows = std::min(kBand + 1, h - j0);
-      const Eigen::Vector3d corner =
-          rot.col(0) * column_x_[0] + rot.col(1) * row_y_[j0] + rot.col(2);
-      world_->CastGrid(origin, corner, step_column, step_row, w, rows, options_.max_range_m,
-                       band_hits_.data(), band_mask_.data());
-      for (int r = 0; r < std::min(kBand, rows); ++r) {
-        for (int i = 0; i < w; ++i) {
-          const size_t b = static_cast<size_t>(r) * w + i;
-          shade_hit(i, j0 + r,
-                    band_mask_[b] ? std::optional<SurfaceHit>(band_hits_[b]) : std::nullopt);
-        }
-      }
-    }
+    cast_bands(w, h, 1, rot.col(0) * dx, rot.col(1) * dy,
+               [&](int j, const SurfaceHit* hits, const uint8_t* mask) {
+                 for (int i = 0; i < w; ++i) shade_hit(i, j, mask[i] ? &hits[i] : nullptr);
+               });
   } else {
-    // Rays on every other pixel of every other row (and the last column and row); a pixel between
-    // such rays that all met the same smooth surface is interpolated, any other pixel gets its own
-    // ray.
-    auto on_grid = [](int v, int size) { return v % 2 == 0 || v == size - 1; };
-    if (keys_.size() < n) keys_.resize(n);
-    auto record = [&](int i, int j, const std::optional<SurfaceHit>& hit) {
-      shade_hit(i, j, hit);
-      SurfaceKey& key = keys_[static_cast<size_t>(j) * w + i];
-      key.hit = hit.has_value();
-      if (!hit) return;
-      key.distance_m = static_cast<float>(hit->distance_m);
-      key.normal = hit->normal_world.cast<float>();
-      key.albedo = hit->albedo_rgb;
-      key.what = hit->what.data();
-      key.material = hit->material;
-      key.target_id = hit->target_id;
-    };
-    // The even pixels form a regular grid (rays linear in the indices): the world casts it in bands
-    // of rows, sharing work between neighbours; an odd last column or row is cast ray by ray.
-    const int gw = (w + 1) / 2, gh = (h + 1) / 2;
-    constexpr int kBand = 8;
-    if (band_hits_.size() < static_cast<size_t>(kBand + 1) * gw) {
-      band_hits_.resize(static_cast<size_t>(kBand + 1) * gw);
-      band_mask_.resize(static_cast<size_t>(kBand + 1) * gw);
-    }
-    const Eigen::Vector3d step_column = rot.col(0) * (2 * (column_x_[1] - column_x_[0]));
-    const Eigen::Vector3d step_row = rot.col(1) * (2 * (row_y_[1] - row_y_[0]));
-    for (int g0 = 0; g0 < gh; g0 += kBand) {
-      const int rows = std::min(kBand + 1, gh - g0);
-      const Eigen::Vector3d corner =
-          rot.col(0) * column_x_[0] + rot.col(1) * row_y_[2 * g0] + rot.col(2);
-      world_->CastGrid(origin, corner, step_column, step_row, gw, rows, options_.max_range_m,
-                       band_hits_.data(), band_mask_.data());
-      for (int r = 0; r < std::min(kBand, rows); ++r) {
-        for (int gi = 0; gi < gw; ++gi) {
-          const size_t b = static_cast<size_t>(r) * gw + gi;
-          record(2 * gi, 2 * (g0 + r),
-                 band_mask_[b] ? std::optional<SurfaceHit>(band_hits_[b]) : std::nullopt);
-        }
-      }
-    }
-    if ((w - 1) % 2 == 1) {
-      for (int j = 0; j < h; ++j) {
-        if (on_grid(j, h)) record(w - 1, j, shade(w - 1, j));
-      }
-    }
-    if ((h - 1) % 2 == 1) {
-      for (int i = 0; i < w; ++i) {
-        if (on_grid(i, w)) record(i, h - 1, shade(i, h - 1));
-      }
-    }
+    // Rays on the grid of even pixels (and the last column and row when they are odd); a pixel
+    // between grid rays that all met the same smooth surface is interpolated, any other pixel
+    // gets its own ray. The grid is processed a row at a time: its keys, which pairs of grid
+    // neighbours are coherent, then the pixels between this row and the one above.
+    const int gw = (w + 1) / 2, gh = (h + 1) / 2;                  // the even columns and rows
+    const bool extra_column = w % 2 == 0, extra_row = h % 2 == 0;  // w - 1, h - 1: odd
+    const int kw = gw + (extra_column ? 1 : 0);
+    auto grid_column = [&](int gi) { return gi < gw ? 2 * gi : w - 1; };
+    if (keys_.size() < static_cast<size_t>(2 * kw)) keys_.resize(2 * kw);
+    if (coherent_.size() < static_cast<size_t>(2 * kw)) coherent_.resize(2 * kw);
     auto coherent = [&](const SurfaceKey& a, const SurfaceKey& b) {
       if (a.hit != b.hit) return false;
       if (!a.hit) return true;
@@ -443,35 +417,89 @@ std::string CameraSim::RenderFromPoses(const CameraFrameRequest& request,
              a.normal.dot(b.normal) >= 0.97f &&
              (a.albedo - b.albedo).cwiseAbs().maxCoeff() <= 0.03f;
     };
-    for (int j = 0; j < h; ++j) {
-      const bool row_on = on_grid(j, h);
-      for (int i = 0; i < w; ++i) {
-        const bool col_on = on_grid(i, w);
-        if (row_on && col_on) continue;
-        // The grid pixels around (i, j): two on a grid row or column, four otherwise.
-        const int i0 = col_on ? i : i - 1, i1 = col_on ? i : i + 1;
-        const int j0 = row_on ? j : j - 1, j1 = row_on ? j : j + 1;
-        const size_t q[4] = {static_cast<size_t>(j0) * w + i0, static_cast<size_t>(j0) * w + i1,
-                             static_cast<size_t>(j1) * w + i0, static_cast<size_t>(j1) * w + i1};
-        bool smooth = true;
-        for (int c = 1; c < 4 && smooth; ++c) smooth = coherent(keys_[q[0]], keys_[q[c]]);
-        if (!smooth) {
-          shade(i, j);
-          continue;
+    auto record = [&](int i, int j, const SurfaceHit* hit, SurfaceKey* key) {
+      shade_hit(i, j, hit);
+      key->hit = hit != nullptr;
+      if (!hit) return;
+      key->distance_m = static_cast<float>(hit->distance_m);
+      key->normal = hit->normal_world.cast<float>();
+      key->albedo = hit->albedo_rgb;
+      key->what = hit->what.data();
+      key->material = hit->material;
+      key->target_id = hit->target_id;
+    };
+    // Pixel p as the mean of grid pixels q0..q3 (repeated for a pixel between two).
+    auto average = [&](size_t p, size_t q0, size_t q1, size_t q2, size_t q3) {
+      for (int c = 0; c < channels; ++c) {
+        radiance_[p * channels + c] =
+            0.25f * (radiance_[q0 * channels + c] + radiance_[q1 * channels + c] +
+                     radiance_[q2 * channels + c] + radiance_[q3 * channels + c]);
+      }
+      if (moving) {
+        for (int c = 0; c < 2; ++c) {
+          motion_[2 * p + c] = 0.25f * (motion_[2 * q0 + c] + motion_[2 * q1 + c] +
+                                        motion_[2 * q2 + c] + motion_[2 * q3 + c]);
         }
-        const size_t p = static_cast<size_t>(j) * w + i;
-        for (int c = 0; c < channels; ++c) {
-          radiance_[p * channels + c] =
-              0.25f * (radiance_[q[0] * channels + c] + radiance_[q[1] * channels + c] +
-                       radiance_[q[2] * channels + c] + radiance_[q[3] * channels + c]);
+      }
+    };
+    int previous_j = -1;
+    // Grid row gj at readout row j: hits and mask for its gw even columns.
+    auto grid_row = [&](int gj, int j, const SurfaceHit* hits, const uint8_t* mask) {
+      SurfaceKey* key = &keys_[static_cast<size_t>(gj & 1) * kw];
+      const SurfaceKey* above = &keys_[static_cast<size_t>((gj + 1) & 1) * kw];
+      uint8_t* right = &coherent_[static_cast<size_t>(gj & 1) * kw];  // (gi, gi + 1)
+      const uint8_t* right_above = &coherent_[static_cast<size_t>((gj + 1) & 1) * kw];
+      for (int gi = 0; gi < gw; ++gi) record(2 * gi, j, mask[gi] ? &hits[gi] : nullptr, &key[gi]);
+      if (extra_column) {
+        const std::optional<SurfaceHit> hit = cast(w - 1, j);
+        record(w - 1, j, hit ? &*hit : nullptr, &key[gw]);
+      }
+      const size_t row = static_cast<size_t>(j) * w;
+      for (int gi = 0; gi + 1 < gw; ++gi) {
+        right[gi] = coherent(key[gi], key[gi + 1]);
+        const size_t p = row + 2 * gi + 1;
+        if (right[gi]) {
+          average(p, p - 1, p + 1, p - 1, p + 1);
+        } else {
+          shade(2 * gi + 1, j);
         }
-        if (moving) {
-          for (int c = 0; c < 2; ++c) {
-            motion_[2 * p + c] = 0.25f * (motion_[2 * q[0] + c] + motion_[2 * q[1] + c] +
-                                          motion_[2 * q[2] + c] + motion_[2 * q[3] + c]);
+      }
+      if (previous_j == j - 2) {
+        // The row between: below a grid pixel two neighbours, elsewhere four.
+        const int jm = j - 1;
+        const size_t mid = static_cast<size_t>(jm) * w, top = mid - w;
+        for (int gi = 0; gi < kw; ++gi) {
+          const int i = grid_column(gi);
+          const bool down = coherent(above[gi], key[gi]);
+          if (down) {
+            average(mid + i, top + i, top + i, row + i, row + i);
+          } else {
+            shade(i, jm);
+          }
+          if (gi + 1 < gw) {
+            if (down && right_above[gi] && coherent(above[gi], key[gi + 1])) {
+              average(mid + i + 1, top + i, top + i + 2, row + i, row + i + 2);
+            } else {
+              shade(i + 1, jm);
+            }
           }
         }
       }
+      previous_j = j;
+    };
+    cast_bands(gw, gh, 2, rot.col(0) * (2 * (column_x_[1] - column_x_[0])),
+               rot.col(1) * (2 * (row_y_[1] - row_y_[0])),
+               [&](int gj, const SurfaceHit* hits, const uint8_t* mask) {
+                 grid_row(gj, 2 * gj, hits, mask);
+               });
+    if (extra_row) {
+      // The last row is odd: its grid pixels cast ray by ray (into the band buffer, now free).
+      for (int gi = 0; gi < gw; ++gi) {
+        const std::optional<SurfaceHit> hit = cast(2 * gi, h - 1);
+        band_mask_[gi] = hit.has_value();
+        if (hit) band_hits_[gi] = *hit;
+      }
+      grid_row(gh, h - 1, band_hits_.data(), band_mask_.data());
     }
   }
 
@@ -494,10 +522,31 @@ std::string CameraSim::RenderFromPoses(const CameraFrameRequest& request,
     bayer[0][0] = 2, bayer[0][1] = 1, bayer[1][0] = 1, bayer[1][1] = 0;
   const int out_channels = format == CameraPixelFormat::kRgb8 ? 3 : 1;
 
+  // Shot and read noise on signal electrons, full well, gain, 8 bits; r: 64 random bits.
+  auto quantise = [&](float signal, uint64_t r) -> uint8_t {
+    float e = signal + std::sqrt(signal) * table[r >> 48] + read_noise * table[(r >> 32) & 0xffff];
+    e = std::min(std::max(e, 0.f), full_well);
+    const float dn = e * dn_per_e + 0.5f;
+    return static_cast<uint8_t>(dn >= 255.f ? 255.f : dn);
+  };
+  if (!blur) {
+    // The sharp image, a row at a time without per-pixel format tests.
+    for (int j = 0; j < h; ++j) {
+      const float* rad = &radiance_[static_cast<size_t>(j) * w * channels];
+      uint8_t* row = out + static_cast<size_t>(j) * w * out_channels;
+      if (mono || out_channels == 3) {
+        for (int k = 0; k < w * out_channels; ++k) row[k] = quantise(rad[k], random.Next());
+      } else {
+        const int* colour = bayer[j & 1];
+        for (int i = 0; i < w; ++i) row[i] = quantise(rad[3 * i + colour[i & 1]], random.Next());
+      }
+    }
+    return "";
+  }
   for (int j = 0; j < h; ++j) {
     for (int i = 0; i < w; ++i) {
       const size_t p = static_cast<size_t>(j) * w + i;
-      const float dx = blur ? motion_[2 * p] : 0.f, dy = blur ? motion_[2 * p + 1] : 0.f;
+      const float dx = motion_[2 * p], dy = motion_[2 * p + 1];
       const float extent = std::max(std::abs(dx), std::abs(dy));
       for (int oc = 0; oc < out_channels; ++oc) {
         const int c = mono ? 0 : (out_channels == 3 ? oc : bayer[j & 1][i & 1]);
@@ -521,12 +570,7 @@ std::string CameraSim::RenderFromPoses(const CameraFrameRequest& request,
         } else {
           signal = radiance_[p * channels + c];
         }
-        const uint64_t r = random.Next();
-        float e =
-            signal + std::sqrt(signal) * table[r >> 48] + read_noise * table[(r >> 32) & 0xffff];
-        e = std::min(std::max(e, 0.f), full_well);
-        const float dn = e * dn_per_e + 0.5f;
-        out[p * out_channels + oc] = static_cast<uint8_t>(dn >= 255.f ? 255.f : dn);
+        out[p * out_channels + oc] = quantise(signal, random.Next());
       }
     }
   }

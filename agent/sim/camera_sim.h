@@ -203,7 +203,8 @@ class CameraSim {
     Material material = Material::kPlain;
     int target_id = -1;
   };
-  std::vector<SurfaceKey> keys_;
+  std::vector<SurfaceKey> keys_;       // two rows of the binned grid: this one and the one above
+  std::vector<uint8_t> coherent_;      // per key of those rows: coherent with its right neighbour
   std::vector<SurfaceHit> band_hits_;  // one band of rows cast with RayCaster::CastGrid
   std::vector<uint8_t> band_mask_;
 };

@@ -6,6 +6,7 @@
 #include <numeric>
 
 #include "agent/sim/testing/fake_world_camera.h"
+#include "agent/sim/world.h"
 #include "shared/testing/test_files.h"
 
 namespace kestrel::agent::sim {
@@ -423,6 +424,38 @@ TEST(CameraSimTest, InterpolatedOverviewMatchesOneRayPerPixel) {
   EXPECT_GT(Mean(b), 20);
   EXPECT_LT(sum / a.size(), 0.5);
   EXPECT_LT(static_cast<double>(off) / a.size(), 0.02);
+}
+
+// The same in the shipped boiler, where tubes, fins, texture and a corrosion target make the
+// coherence test fall back to single rays often: the interpolated overview stays within noise of
+// one ray per pixel (today: 0.32 DN mean absolute difference, 99.95 % of pixels within 8 DN).
+TEST(CameraSimTest, InterpolatedBoilerOverviewMatchesOneRayPerPixel) {
+  World world;
+  ASSERT_EQ(LoadWorld(kestrel::testing::SourcePath("resources/worlds/boiler.yaml"), &world), "");
+  CameraOptions exact_options;
+  exact_options.interpolate_binned = false;
+  CameraSim fast(CameraOptions{}, &world, 5), exact(exact_options, &world, 5);
+  CameraFrameRequest r = Overview();
+  r.exposure_us = 2000;
+  // 1.5 m in front of the y_min wall's corrosion patch (target 1 at x 2.0 m, z 6.0 m).
+  CameraMountState s;
+  s.body.position_world =
+      Eigen::Vector3d(2.0, 1.5 + 0.03 + fast.options().mount_offset_body_m.x(), 6.0);
+  s.body.yaw_rad = -M_PI / 2;
+  s.body.world_R_body = RotationFromEuler(0, 0, s.body.yaw_rad);
+  std::vector<uint8_t> a(r.bytes()), b(r.bytes());
+  ASSERT_EQ(fast.Render(r, s, s, a.data(), a.size()), "");
+  ASSERT_EQ(exact.Render(r, s, s, b.data(), b.size()), "");
+  double sum = 0;
+  size_t within = 0;
+  for (size_t i = 0; i < a.size(); ++i) {
+    const int d = std::abs(a[i] - b[i]);
+    sum += d;
+    within += d <= 8;
+  }
+  EXPECT_GT(Mean(b), 20);
+  EXPECT_LT(sum / a.size(), 0.6);
+  EXPECT_GT(static_cast<double>(within) / a.size(), 0.995);
 }
 
 }  // namespace

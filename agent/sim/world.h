@@ -115,7 +115,8 @@ class WorldView : public RayCaster {
                                     double max_range_m) const override;
   void CastGrid(const Eigen::Vector3d& origin_world, const Eigen::Vector3d& corner,
                 const Eigen::Vector3d& step_column, const Eigen::Vector3d& step_row, int columns,
-                int rows, double max_range_m, SurfaceHit* hits, uint8_t* hit_mask) const override;
+                int rows, double max_range_m, SurfaceHit* hits, uint8_t* hit_mask,
+                int first_row) const override;
   double time_s() const { return t_s_; }
   // Moves the view to time t_s in place (the moving boxes updated, nothing allocated).
   void MoveTo(double t_s);
@@ -151,7 +152,8 @@ class World : public RayCaster, public SolidQuery {
   // Shares work between neighbouring rays (see CastGridWith).
   void CastGrid(const Eigen::Vector3d& origin_world, const Eigen::Vector3d& corner,
                 const Eigen::Vector3d& step_column, const Eigen::Vector3d& step_row, int columns,
-                int rows, double max_range_m, SurfaceHit* hits, uint8_t* hit_mask) const override;
+                int rows, double max_range_m, SurfaceHit* hits, uint8_t* hit_mask,
+                int first_row) const override;
 
   // Casts against the static world and the given moving boxes.
   std::optional<SurfaceHit> CastRayWith(const Eigen::Vector3d& origin,
@@ -160,7 +162,7 @@ class World : public RayCaster, public SolidQuery {
   void CastGridWith(const Eigen::Vector3d& origin, const Eigen::Vector3d& corner,
                     const Eigen::Vector3d& step_column, const Eigen::Vector3d& step_row,
                     int columns, int rows, double max_range_m, const std::vector<Solid>& moving,
-                    SurfaceHit* hits, uint8_t* hit_mask) const;
+                    SurfaceHit* hits, uint8_t* hit_mask, int first_row) const;
   // Moving obstacle i as a box at time t_s.
   Solid MovingSolidAt(size_t i, double t_s) const;
   // The moving obstacles as boxes at time t_s.

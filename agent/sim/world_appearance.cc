@@ -57,11 +57,8 @@ struct TextureTile {
 // Built before main; read-only afterwards, so any thread may sample it.
 const TextureTile kTile;
 
-}  // namespace
-
-namespace internal {
-
-float Texture(double x, double y) {
+// Inlined into WallAlbedo, which samples it up to four times per hit.
+inline float TileTexture(double x, double y) {
   const float fx = static_cast<float>(x * (kTileTexels / kTileMetres));
   const float fy = static_cast<float>(y * (kTileTexels / kTileMetres));
   int ix = static_cast<int>(fx), iy = static_cast<int>(fy);
@@ -77,20 +74,29 @@ float Texture(double x, double y) {
   return top + (bottom - top) * ty;
 }
 
+}  // namespace
+
+namespace internal {
+
+float Texture(double x, double y) { return TileTexture(x, y); }
+
 }  // namespace internal
 
-using internal::Texture;
-
 Eigen::Vector3f World::WallAlbedo(Wall w, double u, double z, bool on_tube, int* target_id) const {
-  Eigen::Vector3f base = shell.albedo_rgb;
-  float grain = Texture(u, z);
-  if (shell.lining && shell.lining->walls[static_cast<int>(w)] && z >= shell.lining->z_min_m &&
-      z <= shell.lining->z_max_m) {
-    base = shell.lining->albedo_rgb;
-    if (!on_tube) base *= 0.45f;  // the fins between tubes lie in shadow
-    grain = 0.5f * grain + 0.5f * Texture(u * 5.0, z * 0.2);  // streaks along the tubes
-  }
-  Eigen::Vector3f albedo = base * (0.75f + 0.5f * grain);
+  // The wall's own texture, sampled only when no target paints over it.
+  auto wall_albedo = [&]() -> Eigen::Vector3f {
+    Eigen::Vector3f base = shell.albedo_rgb;
+    float grain = TileTexture(u, z);
+    if (shell.lining && shell.lining->walls[static_cast<int>(w)] && z >= shell.lining->z_min_m &&
+        z <= shell.lining->z_max_m) {
+      base = shell.lining->albedo_rgb;
+      if (!on_tube) base *= 0.45f;  // the fins between tubes lie in shadow
+      grain = 0.5f * grain + 0.5f * TileTexture(u * 5.0, z * 0.2);  // streaks along the tubes
+    }
+    return base * (0.75f + 0.5f * grain);
+  };
+  Eigen::Vector3f albedo;
+  bool painted = false;  // albedo set (by a target, or the wall's when a bulge tints it)
   for (const int ti : wall_index_[static_cast<int>(w)].targets) {
     const Target& t = targets[static_cast<size_t>(ti)];
     if (std::abs(u - t.u_m) > t.width_m / 2 || std::abs(z - t.z_m) > t.height_m / 2) continue;
@@ -100,23 +106,32 @@ Eigen::Vector3f World::WallAlbedo(Wall w, double u, double z, bool on_tube, int*
         // Rust: reddish brown, densest at the centre, ragged at the edge (tile lookups: a target
         // can fill a detail frame, every pixel of it shaded).
         const float edge = static_cast<float>(1.0 - std::sqrt(du * du + dz * dz)) +
-                           0.3f * (Texture(u * 10, z * 10) - 0.5f);
-        if (edge > 0)
-          albedo = Eigen::Vector3f(0.55f, 0.25f, 0.10f) * (0.6f + 0.6f * Texture(u * 20, z * 20));
+                           0.3f * (TileTexture(u * 10, z * 10) - 0.5f);
+        if (edge > 0) {
+          albedo =
+              Eigen::Vector3f(0.55f, 0.25f, 0.10f) * (0.6f + 0.6f * TileTexture(u * 20, z * 20));
+          painted = true;
+        }
         break;
       }
       case TargetKind::kCrack: {
         // A dark jagged line along the target's width.
-        const double line = 0.08 * std::sin(du * 9.0) + 0.05 * (Texture(u * 7, 0.37) - 0.5);
-        if (std::abs(dz - line) < 0.06) albedo = Eigen::Vector3f(0.03f, 0.03f, 0.03f);
+        const double line = 0.08 * std::sin(du * 9.0) + 0.05 * (TileTexture(u * 7, 0.37) - 0.5);
+        if (std::abs(dz - line) < 0.06) {
+          albedo = Eigen::Vector3f(0.03f, 0.03f, 0.03f);
+          painted = true;
+        }
         break;
       }
       case TargetKind::kBulge:
+        if (!painted) albedo = wall_albedo();
+        painted = true;
         albedo = albedo.cwiseProduct(Eigen::Vector3f(1.1f, 0.95f, 0.8f));
         break;
     }
     *target_id = static_cast<int>(&t - targets.data());
   }
+  if (!painted) albedo = wall_albedo();
   return albedo.cwiseMin(1.0f);
 }
 

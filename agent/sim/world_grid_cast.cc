@@ -68,8 +68,8 @@ bool World::CastOnSurface(uint32_t id, const Eigen::Vector3d& o, const Eigen::Ve
 void World::CastGridWith(const Eigen::Vector3d& o, const Eigen::Vector3d& corner,
                          const Eigen::Vector3d& step_column, const Eigen::Vector3d& step_row,
                          int columns, int rows, double max_range_m,
-                         const std::vector<Solid>& moving, SurfaceHit* hits,
-                         uint8_t* hit_mask) const {
+                         const std::vector<Solid>& moving, SurfaceHit* hits, uint8_t* hit_mask,
+                         int first_row) const {
   // Full casts on a lattice every kBlock pixels; inside a block whose four corners met the same
   // surface, each pixel is intersected with that surface alone. A feature narrower than a block
   // that falls between lattice rays can be missed; at the camera's resolutions that is under 4
@@ -84,13 +84,13 @@ void World::CastGridWith(const Eigen::Vector3d& o, const Eigen::Vector3d& corner
     if (h) hits[j * columns + i] = *h;
   };
   if (rows == 1 || columns == 1) {  // no blocks to share work in
-    for (int j = 0; j < rows; ++j) {
+    for (int j = first_row; j < rows; ++j) {
       for (int i = 0; i < columns; ++i) full(i, j);
     }
     return;
   }
   auto lattice = [&](int i, int n) { return i % kBlock == 0 || i == n - 1; };
-  for (int j = 0; j < rows; ++j) {
+  for (int j = first_row; j < rows; ++j) {
     if (!lattice(j, rows)) continue;
     for (int i = 0; i < columns; ++i) {
       if (lattice(i, columns)) full(i, j);
@@ -132,38 +132,41 @@ void World::CastGridWith(const Eigen::Vector3d& o, const Eigen::Vector3d& corner
           }
         }
       }
-      for (int j = j0; j <= j1; ++j) {
-        for (int i = i0; i <= i1; ++i) {
-          if (lattice(i, columns) && lattice(j, rows)) continue;  // cast already
-          if (i == i1 && i1 != columns - 1) continue;             // the next block's first column
-          if (j == j1 && j1 != rows - 1) continue;
-          if (smooth && CastOnSurface(id, o, ray(i, j), max_range_m, moving, &hits[j * columns + i],
-                                      /*shade=*/false)) {
-            const float a = static_cast<float>(i - i0) * wi, b = static_cast<float>(j - j0) * wj;
-            SurfaceHit& out = hits[j * columns + i];
-            out.albedo_rgb = (1 - a) * (1 - b) * hits[c[0]].albedo_rgb +
-                             a * (1 - b) * hits[c[1]].albedo_rgb +
-                             (1 - a) * b * hits[c[2]].albedo_rgb + a * b * hits[c[3]].albedo_rgb;
+      // The block's pixels but its lattice corners, and its last column and row when they are the
+      // next block's first.
+      const int i_end = i1 == columns - 1 ? i1 : i1 - 1, j_end = j1 == rows - 1 ? j1 : j1 - 1;
+      for (int j = std::max(j0, first_row); j <= j_end; ++j) {
+        const bool lattice_row = lattice(j, rows);
+        const Eigen::Vector3d row_ray = corner + j * step_row;
+        // The corners' albedo interpolated down to this row, then across it.
+        const float b = static_cast<float>(j - j0) * wj;
+        const Eigen::Vector3f left = (1 - b) * hits[c[0]].albedo_rgb + b * hits[c[2]].albedo_rgb;
+        const Eigen::Vector3f across =
+            (1 - b) * hits[c[1]].albedo_rgb + b * hits[c[3]].albedo_rgb - left;
+        for (int i = i0; i <= i_end; ++i) {
+          if (lattice_row && (i == i0 || i == i1)) continue;  // cast already
+          const Eigen::Vector3d dir = (row_ray + i * step_column).normalized();
+          SurfaceHit& out = hits[j * columns + i];
+          if (smooth && CastOnSurface(id, o, dir, max_range_m, moving, &out, /*shade=*/false)) {
+            out.albedo_rgb = left + (static_cast<float>(i - i0) * wi) * across;
             out.target_id = hits[c[0]].target_id;
             out.material = hits[c[0]].material;
             hit_mask[j * columns + i] = 1;
-          } else if (same &&
-                     CastOnSurface(id, o, ray(i, j), max_range_m, moving, &hits[j * columns + i])) {
+          } else if (!smooth && same && CastOnSurface(id, o, dir, max_range_m, moving, &out)) {
             hit_mask[j * columns + i] = 1;
           } else if (n_candidates > 0) {
             // An edge between surfaces (a tube and the fin behind it): the nearest of the corners'.
-            const Eigen::Vector3d d = ray(i, j);
             SurfaceHit best, trial;
             bool any = false;
             for (int k = 0; k < n_candidates; ++k) {
-              if (CastOnSurface(candidates[k], o, d, max_range_m, moving, &trial) &&
+              if (CastOnSurface(candidates[k], o, dir, max_range_m, moving, &trial) &&
                   (!any || trial.distance_m < best.distance_m)) {
                 best = trial;
                 any = true;
               }
             }
             if (any) {
-              hits[j * columns + i] = best;
+              out = best;
               hit_mask[j * columns + i] = 1;
             } else {
               full(i, j);
@@ -179,18 +182,18 @@ void World::CastGridWith(const Eigen::Vector3d& o, const Eigen::Vector3d& corner
 
 void World::CastGrid(const Eigen::Vector3d& origin_world, const Eigen::Vector3d& corner,
                      const Eigen::Vector3d& step_column, const Eigen::Vector3d& step_row,
-                     int columns, int rows, double max_range_m, SurfaceHit* hits,
-                     uint8_t* hit_mask) const {
+                     int columns, int rows, double max_range_m, SurfaceHit* hits, uint8_t* hit_mask,
+                     int first_row) const {
   CastGridWith(origin_world, corner, step_column, step_row, columns, rows, max_range_m,
-               moving_at_start_, hits, hit_mask);
+               moving_at_start_, hits, hit_mask, first_row);
 }
 
 void WorldView::CastGrid(const Eigen::Vector3d& origin_world, const Eigen::Vector3d& corner,
                          const Eigen::Vector3d& step_column, const Eigen::Vector3d& step_row,
                          int columns, int rows, double max_range_m, SurfaceHit* hits,
-                         uint8_t* hit_mask) const {
+                         uint8_t* hit_mask, int first_row) const {
   world_->CastGridWith(origin_world, corner, step_column, step_row, columns, rows, max_range_m,
-                       moving_, hits, hit_mask);
+                       moving_, hits, hit_mask, first_row);
 }
 
 }  // namespace kestrel::agent::sim

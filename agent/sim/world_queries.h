@@ -40,13 +40,15 @@ class RayCaster {
 
   // Casts a grid of rays from one origin, as a pinhole camera's pixels: ray (i, j) for i < columns,
   // j < rows has the direction normalize(corner + i * step_column + j * step_row). Writes
-  // hits[j * columns + i] and hit_mask[j * columns + i] (1 when the ray hit). The default casts
-  // every ray; a world may share work between neighbouring rays, with the same result.
+  // hits[j * columns + i] and hit_mask[j * columns + i] (1 when the ray hit). Rows before
+  // first_row are not cast: the caller filled them (a band's first row copied from the band
+  // above) and a world may use them as neighbours. The default casts every other ray; a world
+  // may share work between neighbouring rays, with the same result.
   virtual void CastGrid(const Eigen::Vector3d& origin_world, const Eigen::Vector3d& corner,
                         const Eigen::Vector3d& step_column, const Eigen::Vector3d& step_row,
                         int columns, int rows, double max_range_m, SurfaceHit* hits,
-                        uint8_t* hit_mask) const {
-    for (int j = 0; j < rows; ++j) {
+                        uint8_t* hit_mask, int first_row) const {
+    for (int j = first_row; j < rows; ++j) {
       for (int i = 0; i < columns; ++i) {
         const auto h = CastRay(origin_world, (corner + i * step_column + j * step_row).normalized(),
                                max_range_m);

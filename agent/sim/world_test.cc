@@ -130,9 +130,9 @@ TEST(WorldTest, GridCastMatchesCastingEveryRay) {
   const Vector3d origin(2.2, 1.5, 6.1), corner(-0.5, -1, 0.35);
   const Vector3d step_column(1.0 / columns, 0, 0), step_row(0, 0, -0.7 / rows);
   w.CastGrid(origin, corner, step_column, step_row, columns, rows, 30, fast.data(),
-             fast_mask.data());
+             fast_mask.data(), 0);
   w.RayCaster::CastGrid(origin, corner, step_column, step_row, columns, rows, 30, exact.data(),
-                        exact_mask.data());
+                        exact_mask.data(), 0);
   int mask_differs = 0, within_1mm = 0, targets_differ = 0;
   double worst = 0;
   for (int i = 0; i < columns * rows; ++i) {
