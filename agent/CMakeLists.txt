@@ -9,6 +9,7 @@ include(sim/vehicle.cmake)
 include(sim/sensors.cmake)
 include(sim/camera.cmake)
 include(sim/ir.cmake)
+include(slam/slam.cmake)
 
 add_library(kestrel_agent_sim sim/twin.cc sim/twin_config.cc sim/truth_log.cc)
 target_include_directories(kestrel_agent_sim PUBLIC ${PROJECT_SOURCE_DIR})

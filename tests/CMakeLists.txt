@@ -10,6 +10,11 @@ add_test(NAME agent_headless_report
          COMMAND ${CMAKE_COMMAND} -DAGENT=$<TARGET_FILE:kestrel-agent> -DWORK=${CMAKE_CURRENT_BINARY_DIR}
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/agent_headless_report.cmake)
 
+# kestrel-slam-eval end to end on a real log excerpt: the JSON, the poses, the map, the exit codes.
+add_test(NAME slam_eval_e2e
+         COMMAND ${CMAKE_COMMAND} -DEVAL=$<TARGET_FILE:kestrel-slam-eval> -DSOURCE=${PROJECT_SOURCE_DIR}
+                 -DWORK=${CMAKE_CURRENT_BINARY_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/slam_eval_e2e.cmake)
+
 # kestrel-bench: Google Benchmark, JSON with --benchmark_format=json. Not part of the test run.
 if(TARGET kestrel_ocu_link)
   add_executable(kestrel-bench bench/protocol_bench.cc bench/loopback_command_bench.cc)

@@ -1,0 +1,186 @@
+#pragma once
+// Altitude from the vertical accelerometer and up/down range sensors, with a map of the ground and
+// ceiling levels seen so far, so that flying over a table or through a floor opening does not
+// make the altitude jump.
+
+#include <yaml-cpp/yaml.h>
+
+#include <Eigen/Core>
+#include <optional>
+#include <vector>
+
+#include "agent/drivers/range_sensor.h"
+#include "shared/config/yaml_checker.h"
+#include "shared/time/time.h"
+
+namespace kestrel::agent::slam {
+
+struct AltitudeEstimatorOptions {
+  // Process noise: the world vertical acceleration input is taken as white noise of this density
+  // (accelerometer noise, vibration and bias left after calibration), so R = q [dt^3/3 dt^2/2;
+  // dt^2/2 dt] with q its square: the paper's R with its three terms tied to one parameter.
+  double accel_noise_mps2_per_sqrt_hz = 0.03;
+  // Standard deviation of one vertical range (MaxBotix EZ4: ~2.5 cm).
+  double range_noise_m = 0.025;
+  // A level takes part in matching and merging when the vehicle is within this distance of the
+  // box where it has been observed.
+  double level_search_radius_m = 3.0;
+  // delta_1: a reading matches a level when the level elevation it implies is this close to it;
+  // further from every close level, it is a new level.
+  double level_match_gate_m = 0.12;
+  // A reading within level_match_gate_m whose innovation exceeds this many standard deviations is
+  // rejected as an outlier (neither a match nor a new level).
+  double level_match_mahalanobis = 4.0;
+  // delta_2: close levels of one kind whose elevations differ by less than this merge.
+  double level_merge_threshold_m = 0.05;
+  // A range reading at most this much older than the state is applied with its delay taken into
+  // account (z at the reading's time = z - vz * delay); older ones are rejected.
+  double max_range_delay_s = 0.1;
+  // Uncertainty at Initialize().
+  double initial_altitude_stddev_m = 0.01;
+  double initial_vertical_speed_stddev_mps = 0.05;
+  double initial_ground_stddev_m = 0.01;
+};
+
+// Reads the `altitude_estimator:` section: absent keys keep the defaults, unknown keys and values
+// out of range are errors with their line. Returns checker->ok().
+bool ParseAltitudeEstimatorOptions(const YAML::Node& section, config::YamlChecker* checker,
+                                   AltitudeEstimatorOptions* out);
+
+enum class LevelKind : uint8_t { kGround, kCeiling };
+
+// A 1-D Gaussian estimate of an elevation.
+struct ElevationEstimate {
+  double mean_m = 0;
+  double variance_m2 = 0;
+};
+
+// Merges N elevation estimates with the paper's mergeLevels product formula: the mean weighs
+// mu_k by prod_{j != k} sigma_j^2, the variance is prod sigma_k^2 / sum_k prod_{j != k} sigma_j^2
+// (equal to inverse-variance weighting); nothing when levels is empty or a variance is not
+// positive and finite or a mean not finite.
+std::optional<ElevationEstimate> MergeLevels(const std::vector<ElevationEstimate>& levels);
+
+// One level of the levels map L: the paper's (x_l, y_l, mu_l, sigma_l^2), with (x_l, y_l) the
+// centre of the box where the level has been observed.
+struct Level {
+  int id = -1;  // stable while the level lives; a merge keeps the lower id
+  LevelKind kind = LevelKind::kGround;
+  double elevation_m = 0;
+  double variance_m2 = 0;
+  Eigen::Vector2d min_xy_m = Eigen::Vector2d::Zero();  // observed extent, world frame
+  Eigen::Vector2d max_xy_m = Eigen::Vector2d::Zero();
+  int observations = 0;
+
+  // Returns (x_l, y_l), the centre of the observed extent.
+  Eigen::Vector2d centre_xy_m() const { return 0.5 * (min_xy_m + max_xy_m); }
+  // Returns the distance from xy_world_m to the observed extent (0 inside it).
+  double DistanceTo(const Eigen::Vector2d& xy_world_m) const;
+};
+
+enum class RangeUpdateStatus : uint8_t {
+  kMatched,             // matched known level(s): altitude and those levels updated
+  kNewLevel,            // no known level at that elevation: a new level, altitude untouched
+  kNotInitialized,      // Initialize() has not succeeded
+  kNonFinite,           // the range, position or time is not finite (NaN: no return)
+  kOutOfRange,          // negative range
+  kTooOld,              // older than the state by more than max_range_delay_s
+  kOutsideMahalanobis,  // within level_match_gate_m of level(s) but too many sigmas off
+};
+
+// Returns a short name of status ("matched", "new level", ...).
+const char* RangeUpdateStatusName(RangeUpdateStatus status);
+
+// What one range reading did.
+struct RangeUpdateResult {
+  RangeUpdateStatus status = RangeUpdateStatus::kNotInitialized;
+  // The level elevation the reading implies (h-hat), NaN when rejected before it was computed.
+  double predicted_level_elevation_m = NAN;
+  // Reading minus prediction against the merged matched levels, and its Mahalanobis distance;
+  // NaN when no level matched.
+  double innovation_m = NAN;
+  double mahalanobis = NAN;
+  std::vector<int> matched_level_ids;
+  int new_level_id = -1;
+  // How many levels the final merge step removed (folded into others).
+  int levels_merged = 0;
+
+  // Returns whether the reading changed the estimate or the map.
+  bool accepted() const {
+    return status == RangeUpdateStatus::kMatched || status == RangeUpdateStatus::kNewLevel;
+  }
+};
+
+// Returns the vertical distance a range reading measures given the body's roll and pitch: for a
+// sonar range * cos(roll) * cos(pitch); for a Leddar the median over the valid segments, each
+// tilted across the body y axis by its angle ((i - (n-1)/2) * segment_width_rad, positive toward
+// +y); nothing when no segment is valid (NaN, outside [range_min_m, range_max_m], or not
+// pointing toward its side).
+std::optional<double> VerticalRange(const drivers::RangeReading& reading, double roll_rad,
+                                    double pitch_rad);
+
+// The altitude SLAM of the paper's "Altitude estimation" section (after Gronska et al., with an
+// upward sensor): a Kalman filter on (z, v_z) driven by the world vertical acceleration, corrected
+// by down and up ranges against a levels map of ground and ceiling elevations that it builds
+// (matching, mergeLevels, per-level Kalman filters, merging of levels closer than delta_2).
+// z is the elevation of the range sensors' origin in the world frame. Thread-free; time is passed
+// in.
+class AltitudeEstimator {
+ public:
+  explicit AltitudeEstimator(const AltitudeEstimatorOptions& options);
+
+  // Starts at altitude z0_m and vertical speed vz0_mps at time now, with a first ground level at
+  // ground_elevation_m under xy_world_m (a vehicle starts landed on known ground); false and
+  // nothing changes when an input is not finite.
+  bool Initialize(double z0_m, double vz0_mps, double ground_elevation_m,
+                  const Eigen::Vector2d& xy_world_m, Time now);
+
+  // Integrates the state from its time to now (x = A x + B a_z, Sigma = A Sigma A^T + R) with
+  // az_world_mps2 (world vertical, gravity removed, up positive) as the mean acceleration over
+  // that interval, held afterwards for range readings newer than the state; false and nothing
+  // changes when not initialized, the input is not finite or now is earlier than the state.
+  bool Predict(double az_world_mps2, Time now);
+
+  // Fuses a vertical distance to the ground below, taken at xy_world_m at time now.
+  RangeUpdateResult UpdateDown(double vertical_range_m, const Eigen::Vector2d& xy_world_m,
+                               Time now);
+  // Fuses a vertical distance to the ceiling above, taken at xy_world_m at time now.
+  RangeUpdateResult UpdateUp(double vertical_range_m, const Eigen::Vector2d& xy_world_m, Time now);
+
+  // Adds a known level (a surveyed floor, say) of kind at elevation_m with variance_m2 observed at
+  // xy_world_m, and returns its id; -1 when an input is not finite or the variance not positive.
+  int AddLevel(LevelKind kind, double elevation_m, double variance_m2,
+               const Eigen::Vector2d& xy_world_m);
+
+  // Returns whether Initialize() has succeeded.
+  bool initialized() const { return initialized_; }
+  // Returns the time of the state.
+  Time time() const { return time_; }
+  // Returns the estimated altitude, m.
+  double z_m() const { return x_[0]; }
+  // Returns the estimated vertical speed, m/s, up positive.
+  double vz_mps() const { return x_[1]; }
+  // Returns the covariance of (z, v_z).
+  const Eigen::Matrix2d& covariance() const { return sigma_; }
+  // Returns the levels map.
+  const std::vector<Level>& levels() const { return levels_; }
+  // Returns the level with id, or nullptr.
+  const Level* FindLevel(int id) const;
+
+ private:
+  RangeUpdateResult Update(LevelKind kind, double vertical_range_m,
+                           const Eigen::Vector2d& xy_world_m, Time now);
+  void Propagate(Time now);
+  int MergeCloseLevels(LevelKind kind, const Eigen::Vector2d& xy_world_m);
+
+  const AltitudeEstimatorOptions options_;
+  bool initialized_ = false;
+  Time time_{};
+  double az_mps2_ = 0;  // input held until the next Predict()
+  Eigen::Vector2d x_ = Eigen::Vector2d::Zero();
+  Eigen::Matrix2d sigma_ = Eigen::Matrix2d::Zero();
+  std::vector<Level> levels_;
+  int next_level_id_ = 0;
+};
+
+}  // namespace kestrel::agent::slam

@@ -1,0 +1,504 @@
+#include "agent/slam/planar_slam.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "shared/config/yaml_checker.h"
+
+namespace kestrel::agent::slam {
+namespace {
+
+using geometry::NormalizeAngle;
+using geometry::Pose2D;
+
+constexpr double kLogTwoPi = 1.8378770664093453;
+
+// The covariance of a body-frame increment expressed in the world frame of a particle at yaw.
+Eigen::Matrix3d RotateCovariance(const Eigen::Matrix3d& c, double yaw) {
+  Eigen::Matrix3d r = Eigen::Matrix3d::Identity();
+  r.topLeftCorner<2, 2>() << std::cos(yaw), -std::sin(yaw), std::sin(yaw), std::cos(yaw);
+  return r * c * r.transpose();
+}
+
+Eigen::Vector3d Difference(const Pose2D& a, const Pose2D& b) {  // a − b
+  return Eigen::Vector3d(a.translation.x() - b.translation.x(),
+                         a.translation.y() - b.translation.y(),
+                         NormalizeAngle(a.yaw_rad - b.yaw_rad));
+}
+
+double LogGaussian(const Eigen::Vector3d& d, const Eigen::Matrix3d& cov) {
+  const Eigen::LDLT<Eigen::Matrix3d> ldlt(cov);
+  const double log_det = ldlt.vectorD().array().abs().max(1e-300).log().sum();
+  return -0.5 * (d.dot(ldlt.solve(d)) + log_det + 3 * kLogTwoPi);
+}
+
+}  // namespace
+
+const char* LocalizationStateName(LocalizationState state) {
+  switch (state) {
+    case LocalizationState::kOk:
+      return "ok";
+    case LocalizationState::kDegraded:
+      return "degraded";
+    case LocalizationState::kLost:
+      return "lost";
+  }
+  return "?";
+}
+
+bool ParsePlanarSlamOptions(const YAML::Node& section, config::YamlChecker* checker,
+                            PlanarSlamOptions* out) {
+  PlanarSlamOptions o = *out;
+  const std::string w = "slam";
+  checker->OnlyKeys(
+      section, w,
+      {"particles", "proposal", "resample_ess_fraction", "insert_distance_m", "insert_angle_deg",
+       "point_spacing_m", "degraded_match_score", "degraded_ess_fraction", "lost_after_scans",
+       "lines", "walls", "grid", "matcher"});
+  checker->IntegerIn(section, "particles", w, 1, 1000, &o.particles);
+  std::string proposal = o.proposal == Proposal::kImu ? "imu" : "scan_match";
+  if (checker->Choice(section, "proposal", w, {"imu", "scan_match"}, &proposal))
+    o.proposal = proposal == "imu" ? Proposal::kImu : Proposal::kScanMatch;
+  checker->NumberIn(section, "resample_ess_fraction", w, 0, 1, &o.resample_ess_fraction);
+  checker->NumberIn(section, "insert_distance_m", w, 0, 10, &o.insert_distance_m);
+  double deg = o.insert_angle_rad * 180 / M_PI;
+  if (checker->NumberIn(section, "insert_angle_deg", w, 0, 180, &deg))
+    o.insert_angle_rad = deg * M_PI / 180;
+  checker->NumberIn(section, "point_spacing_m", w, 0, 1, &o.point_spacing_m);
+  checker->NumberIn(section, "degraded_match_score", w, 0, 1, &o.degraded_match_score);
+  checker->NumberIn(section, "degraded_ess_fraction", w, 0, 1, &o.degraded_ess_fraction);
+  checker->IntegerIn(section, "lost_after_scans", w, 1, 100000, &o.lost_after_scans);
+  if (const YAML::Node l = section["lines"]) ParseLineExtractionOptions(l, checker, &o.lines);
+  if (const YAML::Node s = section["walls"]) {
+    const std::string ws = w + ".walls";
+    checker->OnlyKeys(
+        s, ws,
+        {"new_landmark_gate", "initial_visibility", "associated_bonus", "remove_below",
+         "max_visibility", "max_visible_range_m", "min_line_sigma_m", "min_line_sigma_deg"});
+    checker->NumberIn(s, "new_landmark_gate", ws, 0.1, 100, &o.walls.new_landmark_gate);
+    checker->IntegerIn(s, "initial_visibility", ws, 0, 1000, &o.walls.initial_visibility);
+    checker->IntegerIn(s, "associated_bonus", ws, 0, 1000, &o.walls.associated_bonus);
+    checker->IntegerIn(s, "remove_below", ws, -1000, 1000, &o.walls.remove_below);
+    checker->IntegerIn(s, "max_visibility", ws, 1, 100000, &o.walls.max_visibility);
+    checker->NumberIn(s, "max_visible_range_m", ws, 0.1, 1000, &o.walls.max_visible_range_m);
+    checker->NumberIn(s, "min_line_sigma_m", ws, 0, 10, &o.walls.min_line_sigma_m);
+    double sd = o.walls.min_line_sigma_rad * 180 / M_PI;
+    if (checker->NumberIn(s, "min_line_sigma_deg", ws, 0, 90, &sd))
+      o.walls.min_line_sigma_rad = sd * M_PI / 180;
+  }
+  if (const YAML::Node g = section["grid"]) {
+    const std::string wg = w + ".grid";
+    checker->OnlyKeys(g, wg, {"resolution_m", "hit_log_odds", "miss_log_odds", "max_log_odds"});
+    checker->NumberIn(g, "resolution_m", wg, 0.005, 1, &o.grid.resolution_m);
+    checker->NumberIn(g, "hit_log_odds", wg, 0.01, 10, &o.grid.hit_log_odds);
+    checker->NumberIn(g, "miss_log_odds", wg, -10, 0, &o.grid.miss_log_odds);
+    checker->NumberIn(g, "max_log_odds", wg, 0.1, 50, &o.grid.max_log_odds);
+  }
+  if (const YAML::Node m = section["matcher"]) {
+    const std::string wm = w + ".matcher";
+    checker->OnlyKeys(m, wm,
+                      {"max_search_m", "max_search_deg", "search_step_deg", "refine_only_below_m",
+                       "refine_only_below_deg", "iterations", "residual_sigma",
+                       "independent_samples", "min_score"});
+    ScanMatcherOptions& s = o.matcher;
+    checker->NumberIn(m, "max_search_m", wm, 0, 10, &s.max_search_m);
+    double d = s.max_search_rad * 180 / M_PI;
+    if (checker->NumberIn(m, "max_search_deg", wm, 0, 180, &d)) s.max_search_rad = d * M_PI / 180;
+    d = s.search_step_rad * 180 / M_PI;
+    if (checker->NumberIn(m, "search_step_deg", wm, 0.01, 10, &d))
+      s.search_step_rad = d * M_PI / 180;
+    checker->NumberIn(m, "refine_only_below_m", wm, 0, 10, &s.refine_only_below_m);
+    d = s.refine_only_below_rad * 180 / M_PI;
+    if (checker->NumberIn(m, "refine_only_below_deg", wm, 0, 180, &d))
+      s.refine_only_below_rad = d * M_PI / 180;
+    checker->IntegerIn(m, "iterations", wm, 1, 100, &s.iterations);
+    checker->NumberIn(m, "residual_sigma", wm, 0.01, 10, &s.residual_sigma);
+    checker->NumberIn(m, "independent_samples", wm, 1, 100000, &s.independent_samples);
+    checker->NumberIn(m, "min_score", wm, 0, 1, &s.min_score);
+  }
+  if (checker->ok()) *out = o;
+  return checker->ok();
+}
+
+MotionPrior UnknownMotion(double dt_s, double max_speed_mps, double max_yaw_rate_radps) {
+  MotionPrior prior;
+  const double dt = std::max(0.0, dt_s);
+  const double st = std::max(1e-3, max_speed_mps * dt / 3),
+               sr = std::max(1e-3, max_yaw_rate_radps * dt / 3);
+  prior.covariance = Eigen::Vector3d(st * st, st * st, sr * sr).asDiagonal();
+  return prior;
+}
+
+struct PlanarSlam::Particle {
+  explicit Particle(const OccupancyGridOptions& grid_options) : grid(grid_options) {}
+  Pose2D pose;
+  double log_weight = 0;
+  std::vector<WallLandmark> walls;
+  OccupancyGrid grid;
+  Pose2D last_insert;
+  bool inserted = false;
+};
+
+PlanarSlam::PlanarSlam(const PlanarSlamOptions& options, uint64_t seed)
+    : options_(options), matcher_(options.matcher), rng_(seed) {
+  particles_.assign(static_cast<size_t>(std::max(1, options_.particles)), Particle(options_.grid));
+}
+
+PlanarSlam::~PlanarSlam() = default;
+
+const std::vector<WallLandmark>& PlanarSlam::walls() const { return particles_[best_].walls; }
+const OccupancyGrid& PlanarSlam::grid() const { return particles_[best_].grid; }
+
+namespace {
+
+// The beams with a return as points in the body frame, at most one per spacing along the scan.
+std::vector<Eigen::Vector2d> ScanPoints(const drivers::RangeScan& scan, double spacing_m) {
+  std::vector<Eigen::Vector2d> points;
+  points.reserve(scan.ranges_m.size());
+  for (size_t i = 0; i < scan.ranges_m.size(); ++i) {
+    const float r = scan.ranges_m[i];
+    if (!std::isfinite(r) || r < scan.range_min_m || r > scan.range_max_m || r <= 0) continue;
+    const double a = scan.angle_min_rad + static_cast<double>(i) * scan.angle_increment_rad;
+    const Eigen::Vector2d p(r * std::cos(a), r * std::sin(a));
+    if (!points.empty() && (p - points.back()).squaredNorm() < spacing_m * spacing_m) continue;
+    points.push_back(p);
+  }
+  return points;
+}
+
+}  // namespace
+
+int PlanarSlam::UpdateParticle(Particle* k, const std::vector<LineFeature>& lines_seen,
+                               const std::vector<Eigen::Vector2d>& points_body,
+                               const MotionPrior& prior, const Pose2D* correction,
+                               double* match_score) {
+  // Prediction: the particle's pose moved by the prior's increment (the paper's ĝ).
+  const Pose2D predicted = k->pose * prior.delta;
+  const Eigen::Matrix3d predicted_cov = RotateCovariance(prior.covariance, k->pose.yaw_rad);
+  Pose2D mean = predicted;
+  Eigen::Matrix3d cov = predicted_cov;
+  double log_weight = 0;
+  *match_score = 0;
+
+  // GMapping's improved proposal: the scan matched against this particle's own grid.
+  if (options_.proposal == Proposal::kScanMatch && k->inserted && !points_body.empty()) {
+    const Pose2D start = correction ? predicted * *correction : predicted;
+    const ScanMatch m =
+        matcher_.Refine(k->grid, points_body, start, predicted, predicted_cov.inverse());
+    *match_score = m.score;
+    // A young map explains little; the match still beats the bare prediction when it scores higher.
+    double predicted_log_likelihood = 0;
+    const double predicted_score =
+        matcher_.Score(k->grid, points_body, predicted, &predicted_log_likelihood);
+    if (m.converged || m.score > predicted_score) {
+      mean = m.world_T_body;
+      cov = m.covariance;
+      // The proposal's normalizer, as GMapping's weight: likelihood at the mode times the prior
+      // there, times the proposal's spread.
+      log_weight += m.log_likelihood + LogGaussian(Difference(mean, predicted), predicted_cov) +
+                    0.5 * std::log(std::max(1e-300, cov.determinant()));
+    } else {
+      log_weight += m.log_likelihood;
+    }
+  }
+
+  const WallLandmarkOptions& wo = options_.walls;
+  std::vector<LineFeature> lines = lines_seen;
+  for (LineFeature& line : lines) line.covariance = InflatedCovariance(line, wo);
+  // The walls: maximum-likelihood association, then each associated line refines the pose
+  // (FastSLAM 2.0's proposal with the paper's H_x) before the pose is sampled.
+  const double gate2 = wo.new_landmark_gate * wo.new_landmark_gate;
+  std::vector<int> association(lines.size(), -1);
+  for (size_t i = 0; i < lines.size(); ++i) {
+    const Eigen::Vector2d z(lines[i].r_m, lines[i].alpha_rad);
+    double best = gate2;
+    for (size_t j = 0; j < k->walls.size(); ++j) {
+      const WallLandmark& wall = k->walls[j];
+      const Eigen::Vector2d z_hat = PredictMeasurement(wall, mean);
+      if (z_hat.x() <= 0) continue;
+      const Eigen::Vector2d nu = Innovation(z, z_hat);
+      const Eigen::Matrix2d hf = MeasurementJacobianWall(wall, mean);
+      const Eigen::Matrix<double, 2, 3> hx = MeasurementJacobianPose(wall, mean);
+      const Eigen::Matrix2d s =
+          hf * wall.covariance * hf.transpose() + lines[i].covariance + hx * cov * hx.transpose();
+      const double d2 = nu.dot(s.ldlt().solve(nu));
+      if (d2 < best) {
+        best = d2;
+        association[i] = static_cast<int>(j);
+      }
+    }
+  }
+  // A wall seen by two lines keeps the nearer one only.
+  for (size_t i = 0; i < lines.size(); ++i) {
+    for (size_t i2 = i + 1; i2 < lines.size(); ++i2) {
+      if (association[i] >= 0 && association[i] == association[i2]) association[i2] = -1;
+    }
+  }
+  int associated = 0;
+  for (size_t i = 0; i < lines.size(); ++i) {
+    if (association[i] < 0) {
+      log_weight += -0.5 * gate2;  // the paper's p0 for a line that starts a landmark
+      continue;
+    }
+    ++associated;
+    const WallLandmark& wall = k->walls[static_cast<size_t>(association[i])];
+    const Eigen::Vector2d z(lines[i].r_m, lines[i].alpha_rad);
+    const Eigen::Vector2d nu = Innovation(z, PredictMeasurement(wall, mean));
+    const Eigen::Matrix2d hf = MeasurementJacobianWall(wall, mean);
+    const Eigen::Matrix<double, 2, 3> hx = MeasurementJacobianPose(wall, mean);
+    const Eigen::Matrix2d q = hf * wall.covariance * hf.transpose() + lines[i].covariance;
+    const Eigen::Matrix2d s = hx * cov * hx.transpose() + q;
+    const Eigen::LDLT<Eigen::Matrix2d> s_ldlt(s);
+    log_weight += -0.5 * (nu.dot(s_ldlt.solve(nu)) + std::log(std::max(1e-300, s.determinant())) +
+                          2 * kLogTwoPi);
+    const Eigen::Matrix<double, 3, 2> gain = cov * hx.transpose() * s.inverse();
+    const Eigen::Vector3d step = gain * nu;
+    mean.translation += step.head<2>();
+    mean.yaw_rad = NormalizeAngle(mean.yaw_rad + step.z());
+    cov = (Eigen::Matrix3d::Identity() - gain * hx) * cov;
+    cov = 0.5 * (cov + cov.transpose());
+  }
+
+  // Sample the pose from the proposal.
+  Eigen::Matrix3d sample_cov = cov;
+  sample_cov.diagonal() += Eigen::Vector3d(1e-6, 1e-6, 1e-7);  // keep the particles apart a little
+  const Eigen::LLT<Eigen::Matrix3d> llt(sample_cov);
+  std::normal_distribution<double> n01(0.0, 1.0);
+  const Eigen::Vector3d e(n01(rng_), n01(rng_), n01(rng_));
+  const Eigen::Vector3d d =
+      llt.info() == Eigen::Success ? Eigen::Vector3d(llt.matrixL() * e) : Eigen::Vector3d::Zero();
+  k->pose.translation = mean.translation + d.head<2>();
+  k->pose.yaw_rad = NormalizeAngle(mean.yaw_rad + d.z());
+  k->log_weight += log_weight;
+
+  // The walls' EKFs from the sampled pose; new walls; the paper's visibility counters.
+  std::vector<uint8_t> seen(k->walls.size(), 0);
+  for (size_t i = 0; i < lines.size(); ++i) {
+    if (association[i] < 0) {
+      k->walls.push_back(WallFromLine(lines_seen[i], k->pose, wo));
+      seen.push_back(1);
+      continue;
+    }
+    WallLandmark& wall = k->walls[static_cast<size_t>(association[i])];
+    const Eigen::Vector2d z(lines[i].r_m, lines[i].alpha_rad);
+    const Eigen::Vector2d nu = Innovation(z, PredictMeasurement(wall, k->pose));
+    const Eigen::Matrix2d hf = MeasurementJacobianWall(wall, k->pose);
+    const Eigen::Matrix2d s = hf * wall.covariance * hf.transpose() + lines[i].covariance;
+    const Eigen::Matrix2d gain = wall.covariance * hf.transpose() * s.inverse();
+    wall.mean += gain * nu;
+    wall.covariance = (Eigen::Matrix2d::Identity() - gain * hf) * wall.covariance;
+    wall.covariance = 0.5 * (wall.covariance + wall.covariance.transpose());
+    Normalize(&wall);
+    const Eigen::Vector2d tangent(-std::sin(wall.mean.y()), std::cos(wall.mean.y()));
+    const double a = tangent.dot(k->pose * lines[i].start_m);
+    const double b = tangent.dot(k->pose * lines[i].end_m);
+    wall.extent_min_m = std::min({wall.extent_min_m, a, b});
+    wall.extent_max_m = std::max({wall.extent_max_m, a, b});
+    wall.visibility = std::min(wo.max_visibility, wall.visibility + wo.associated_bonus);
+    seen[static_cast<size_t>(association[i])] = 1;
+  }
+  // Every wall in view is decremented each cycle, so that one not seen again fades out.
+  size_t kept = 0;
+  for (size_t j = 0; j < k->walls.size(); ++j) {
+    WallLandmark& wall = k->walls[j];
+    const double r_hat = PredictMeasurement(wall, k->pose).x();
+    if (r_hat > 0 && r_hat < wo.max_visible_range_m) --wall.visibility;
+    (void)seen;
+    if (wall.visibility < wo.remove_below) continue;
+    k->walls[kept++] = wall;
+  }
+  k->walls.resize(kept);
+
+  // The grid, once the particle moved enough since it last wrote it.
+  const Eigen::Vector3d moved = Difference(k->pose, k->last_insert);
+  if (!k->inserted || moved.head<2>().norm() >= options_.insert_distance_m ||
+      std::abs(moved.z()) >= options_.insert_angle_rad) {
+    std::vector<Eigen::Vector2d> ends(points_body.size());
+    for (size_t i = 0; i < points_body.size(); ++i) ends[i] = k->pose * points_body[i];
+    k->grid.InsertRays(k->pose.translation, ends, std::vector<uint8_t>(ends.size(), 1));
+    k->last_insert = k->pose;
+    k->inserted = true;
+  }
+  return associated;
+}
+
+void PlanarSlam::Resample() {
+  // Low-variance sampling (Thrun et al., Probabilistic Robotics, table 4.4).
+  const size_t n = particles_.size();
+  std::vector<double> w(n);
+  const double max_log = std::max_element(particles_.begin(), particles_.end(),
+                                          [](const Particle& a, const Particle& b) {
+                                            return a.log_weight < b.log_weight;
+                                          })
+                             ->log_weight;
+  for (size_t i = 0; i < n; ++i) w[i] = std::exp(particles_[i].log_weight - max_log);
+  const double total = std::accumulate(w.begin(), w.end(), 0.0);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  const double step = total / static_cast<double>(n);
+  double r = u01(rng_) * step, c = w[0];
+  size_t i = 0;
+  std::vector<Particle> next;
+  next.reserve(n);
+  for (size_t m = 0; m < n; ++m) {
+    const double target = r + static_cast<double>(m) * step;
+    while (target > c && i + 1 < n) c += w[++i];
+    next.push_back(particles_[i]);  // grids share their tiles until one writes
+    next.back().log_weight = 0;
+  }
+  particles_ = std::move(next);
+}
+
+void PlanarSlam::Estimate(SlamUpdate* out) const {
+  const size_t n = particles_.size();
+  double max_log = -1e300;
+  for (const Particle& p : particles_) max_log = std::max(max_log, p.log_weight);
+  std::vector<double> w(n);
+  double total = 0;
+  for (size_t i = 0; i < n; ++i) total += w[i] = std::exp(particles_[i].log_weight - max_log);
+  Eigen::Vector2d t = Eigen::Vector2d::Zero();
+  double sx = 0, sy = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const double wi = w[i] / total;
+    t += wi * particles_[i].pose.translation;
+    sx += wi * std::cos(particles_[i].pose.yaw_rad);
+    sy += wi * std::sin(particles_[i].pose.yaw_rad);
+  }
+  out->world_T_body.translation = t;
+  out->world_T_body.yaw_rad = std::atan2(sy, sx);
+  Eigen::Matrix3d c = Eigen::Matrix3d::Zero();
+  for (size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3d d = Difference(particles_[i].pose, out->world_T_body);
+    c += (w[i] / total) * d * d.transpose();
+  }
+  out->covariance = c;
+}
+
+SlamUpdate PlanarSlam::Update(const drivers::RangeScan& scan, const MotionPrior& prior) {
+  SlamUpdate out = last_;
+  out.resampled = false;
+  const std::vector<Eigen::Vector2d> points = ScanPoints(scan, options_.point_spacing_m);
+  LineExtractionStats stats;
+  const std::vector<LineFeature> lines = ExtractLines(scan, options_.lines, &stats);
+  out.lines_extracted = static_cast<int>(lines.size());
+  const bool prior_ok = prior.covariance.allFinite() && std::isfinite(prior.delta.yaw_rad) &&
+                        prior.delta.translation.allFinite();
+  if (points.size() < 10 || !prior_ok) {
+    // Nothing to localize against: the particles follow the prior, and health says why.
+    if (prior_ok) {
+      for (Particle& k : particles_) k.pose = k.pose * prior.delta;
+    }
+    out.used = false;
+    out.health.reason =
+        !prior_ok ? "motion prior is not finite" : "scan has fewer than 10 valid beams";
+    ++degraded_scans_;
+    out.health.state = degraded_scans_ >= options_.lost_after_scans ? LocalizationState::kLost
+                                                                    : LocalizationState::kDegraded;
+    Estimate(&out);
+    last_ = out;
+    return out;
+  }
+  ++scans_;
+  if (scans_ == 1) {
+    // The first scan starts every particle's map at the origin.
+    for (Particle& k : particles_) {
+      for (const LineFeature& line : lines)
+        k.walls.push_back(WallFromLine(line, k.pose, options_.walls));
+      std::vector<Eigen::Vector2d> ends(points.size());
+      for (size_t i = 0; i < points.size(); ++i) ends[i] = k.pose * points[i];
+      k.grid.InsertRays(k.pose.translation, ends, std::vector<uint8_t>(ends.size(), 1));
+      k.last_insert = k.pose;
+      k.inserted = true;
+    }
+    out.used = true;
+    out.landmarks = static_cast<int>(lines.size());
+    out.health = SlamHealth();
+    out.health.effective_sample_size = static_cast<double>(particles_.size());
+    Estimate(&out);
+    last_ = out;
+    return out;
+  }
+
+  // The correlative search, when the prior leaves a wide window, once on the best particle: the
+  // others start from their prediction moved by the same correction, then refine on their own map.
+  Pose2D correction;
+  bool use_correction = false;
+  if (options_.proposal == Proposal::kScanMatch && particles_[best_].inserted) {
+    const Particle& b = particles_[best_];
+    const Eigen::Matrix3d c = RotateCovariance(prior.covariance, b.pose.yaw_rad);
+    const double window_m = 3 * std::sqrt(std::max(c(0, 0), c(1, 1)));
+    const double window_rad = 3 * std::sqrt(c(2, 2));
+    if (window_m > options_.matcher.refine_only_below_m ||
+        window_rad > options_.matcher.refine_only_below_rad) {
+      const Pose2D predicted = b.pose * prior.delta;
+      const ScanMatch m = matcher_.Search(b.grid, points, predicted, window_m, window_rad);
+      if (m.converged) {
+        correction = predicted.Inverse() * m.world_T_body;
+        use_correction = true;
+      }
+    }
+  }
+
+  double associated = 0, score_sum = 0;
+  std::vector<double> scores(particles_.size());
+  for (size_t i = 0; i < particles_.size(); ++i) {
+    associated += UpdateParticle(&particles_[i], lines, points, prior,
+                                 use_correction ? &correction : nullptr, &scores[i]);
+    score_sum += scores[i];
+  }
+
+  // Effective sample size of the normalized weights; resample when it is low.
+  double max_log = -1e300;
+  for (const Particle& p : particles_) max_log = std::max(max_log, p.log_weight);
+  double sum = 0, sum2 = 0;
+  size_t best = 0;
+  for (size_t i = 0; i < particles_.size(); ++i) {
+    const double w = std::exp(particles_[i].log_weight - max_log);
+    sum += w;
+    sum2 += w * w;
+    if (particles_[i].log_weight > particles_[best].log_weight) best = i;
+  }
+  best_ = static_cast<int>(best);
+  const double ess = sum * sum / sum2;
+  out.health.effective_sample_size = ess;
+  out.health.association_rate =
+      lines.empty() ? 0 : associated / (static_cast<double>(lines.size()) * particles_.size());
+  out.health.scan_match_score = scores[best];
+  Estimate(&out);
+  if (ess < options_.resample_ess_fraction * static_cast<double>(particles_.size())) {
+    Resample();
+    best_ = 0;
+    out.resampled = true;
+  } else {
+    // Keep the weights bounded.
+    for (Particle& p : particles_) p.log_weight -= max_log;
+  }
+  out.used = true;
+  out.landmarks = static_cast<int>(particles_[best_].walls.size());
+
+  // Health: a poor match (where matching applies) or a collapsed particle set.
+  std::string reason;
+  const bool matched = options_.proposal == Proposal::kScanMatch && scans_ > 1;
+  if (matched && out.health.scan_match_score < options_.degraded_match_score) {
+    reason = "scan match score " + std::to_string(out.health.scan_match_score) + " below " +
+             std::to_string(options_.degraded_match_score);
+  } else if (!matched && !lines.empty() && out.health.association_rate == 0 && scans_ > 1) {
+    reason = "no wall associated";
+  } else if (particles_.size() > 1 &&
+             ess < options_.degraded_ess_fraction * static_cast<double>(particles_.size())) {
+    reason =
+        "effective sample size " + std::to_string(ess) + " of " + std::to_string(particles_.size());
+  }
+  degraded_scans_ = reason.empty() ? 0 : degraded_scans_ + 1;
+  out.health.reason = reason;
+  out.health.state = reason.empty()                                 ? LocalizationState::kOk
+                     : degraded_scans_ >= options_.lost_after_scans ? LocalizationState::kLost
+                                                                    : LocalizationState::kDegraded;
+  last_ = out;
+  return out;
+}
+
+}  // namespace kestrel::agent::slam

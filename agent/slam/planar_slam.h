@@ -1,0 +1,128 @@
+#pragma once
+// The pose on the plane: FastSLAM with the Montemerlo factorization (confined-space-lrf-inspection,
+// "Embedded SLAM algorithm"). Each particle carries a pose, its own wall landmarks (EKFs on the
+// Hessian (r, α), visibility counters) and, for the scan-matching proposal, its own occupancy grid
+// (tiles shared between particles until written).
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "agent/drivers/laser_scanner.h"
+#include "agent/slam/line_extraction.h"
+#include "agent/slam/occupancy_grid.h"
+#include "agent/slam/scan_matcher.h"
+#include "agent/slam/wall_landmark.h"
+#include "shared/geometry/pose2d.h"
+
+namespace YAML {
+class Node;
+}
+
+namespace kestrel::config {
+class YamlChecker;
+}
+
+namespace kestrel::agent::slam {
+
+// The motion since the previous scan: the prediction step's input (from the IMU and the velocity
+// estimate on the vehicle, from wheel odometry in some logs, or unknown).
+struct MotionPrior {
+  geometry::Pose2D delta;  // previous_T_current: the current body pose in the previous body frame
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Identity() * 1e-4;  // of (dx_m, dy_m, dyaw_rad)
+};
+
+enum class Proposal : uint8_t {
+  kImu,        // the paper's: the predicted pose, refined by the wall lines (FastSLAM 2.0 style)
+  kScanMatch,  // GMapping's improved proposal: each particle's scan matched against its own grid
+};
+
+enum class LocalizationState : uint8_t { kOk, kDegraded, kLost };
+const char* LocalizationStateName(LocalizationState state);
+
+struct PlanarSlamOptions {
+  int particles = 30;
+  Proposal proposal = Proposal::kScanMatch;
+  LineExtractionOptions lines;
+  WallLandmarkOptions walls;
+  OccupancyGridOptions grid;
+  ScanMatcherOptions matcher;
+  // Resample when the effective sample size falls below this fraction of the particle count.
+  double resample_ess_fraction = 0.5;
+  // Motion between map insertions (the grid is written only after the vehicle moved this much).
+  double insert_distance_m = 0.10;
+  double insert_angle_rad = 0.087;
+  // Beams used for matching and the grid: at most one point per this distance along the scan.
+  double point_spacing_m = 0.05;
+  // Health: below these the state is degraded, and lost after lost_after_scans degraded scans.
+  double degraded_match_score = 0.35;
+  double degraded_ess_fraction = 0.15;
+  int lost_after_scans = 20;
+};
+
+// Reads the `slam:` section of a config into *out, validated; false and errors in the checker.
+bool ParsePlanarSlamOptions(const YAML::Node& section, config::YamlChecker* checker,
+                            PlanarSlamOptions* out);
+
+// A scan with an unknown motion: a zero-motion prior whose spread grows with the time since the
+// previous scan, for logs without odometry (up to max_speed_mps and max_yaw_rate_radps, as 3σ).
+MotionPrior UnknownMotion(double dt_s, double max_speed_mps, double max_yaw_rate_radps);
+
+struct SlamHealth {
+  double effective_sample_size = 0;  // of the particle weights before resampling, 1..particles
+  double association_rate = 0;       // extracted lines associated with a landmark, 0..1
+  double scan_match_score = 0;       // scan points explained by the map at the estimate, 0..1
+  LocalizationState state = LocalizationState::kOk;
+  std::string reason;  // why degraded or lost; empty when ok
+};
+
+struct SlamUpdate {
+  bool used = false;              // false: the scan was unusable (reason in health.reason)
+  geometry::Pose2D world_T_body;  // the estimate after this scan (weighted particle mean)
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();  // of (x, y, yaw) over the particles
+  int lines_extracted = 0;
+  int landmarks = 0;  // in the best particle's map
+  bool resampled = false;
+  SlamHealth health;
+};
+
+class PlanarSlam {
+ public:
+  PlanarSlam(const PlanarSlamOptions& options, uint64_t seed);
+  ~PlanarSlam();
+
+  // Incorporates one scan taken after the motion prior (ignored for the first scan, which starts
+  // the map at the origin with yaw 0). NaN and out-of-range beams are ignored.
+  SlamUpdate Update(const drivers::RangeScan& scan, const MotionPrior& prior);
+
+  // The last estimate (identity before the first scan).
+  const SlamUpdate& last() const { return last_; }
+  // The best particle's walls and grid, for display and --map-out.
+  const std::vector<WallLandmark>& walls() const;
+  const OccupancyGrid& grid() const;
+  const PlanarSlamOptions& options() const { return options_; }
+  int scans() const { return scans_; }
+
+ private:
+  struct Particle;
+  // One particle's proposal, sampling, landmark update and weight; returns lines associated.
+  int UpdateParticle(Particle* particle, const std::vector<LineFeature>& lines,
+                     const std::vector<Eigen::Vector2d>& points_body, const MotionPrior& prior,
+                     const geometry::Pose2D* correction, double* match_score);
+  void Resample();
+  void Estimate(SlamUpdate* out) const;
+
+  const PlanarSlamOptions options_;
+  const ScanMatcher matcher_;
+  std::mt19937_64 rng_;
+  std::vector<Particle> particles_;
+  int best_ = 0;
+  int scans_ = 0;
+  int degraded_scans_ = 0;
+  SlamUpdate last_;
+};
+
+}  // namespace kestrel::agent::slam

@@ -1,0 +1,157 @@
+#include "agent/slam/planar_slam.h"
+
+#include <gtest/gtest.h>
+#include <yaml-cpp/yaml.h>
+
+#include "agent/slam/testing/synthetic_scan.h"
+#include "shared/config/yaml_checker.h"
+
+namespace kestrel::agent::slam {
+namespace {
+
+using geometry::Pose2D;
+
+Pose2D P(double x, double y, double yaw) {
+  Pose2D p;
+  p.translation = Eigen::Vector2d(x, y);
+  p.yaw_rad = yaw;
+  return p;
+}
+
+std::vector<geometry::Segment2D> World() {
+  std::vector<geometry::Segment2D> w = testing::Room(-3, -2, 7, 5);
+  // A partition and two boxes make the room asymmetric.
+  w.push_back({{2, 5}, {2, 2.5}});
+  for (const auto& s : testing::Room(4, -1, 4.6, -0.4)) w.push_back(s);
+  for (const auto& s : testing::Room(-1.5, 2.5, -0.9, 3.2)) w.push_back(s);
+  return w;
+}
+
+// A loop around the room, as truth poses 0.1 s apart.
+std::vector<Pose2D> Loop() {
+  std::vector<Pose2D> path;
+  for (int i = 0; i <= 200; ++i) {
+    const double a = 2 * M_PI * i / 200.0;
+    path.push_back(P(2 + 2.5 * std::cos(a), 1.2 + 1.2 * std::sin(a), a + M_PI / 2));
+  }
+  return path;
+}
+
+drivers::RangeScan HokuyoScan(const Pose2D& pose, std::mt19937_64* rng) {
+  testing::ScanGeometry g;
+  g.beams = 1081;
+  g.angle_min_rad = -0.75 * M_PI;
+  g.angle_increment_rad = 1.5 * M_PI / 1080;
+  return testing::Scan(World(), pose, g, 0.015, rng);
+}
+
+struct RunResult {
+  double max_error_m = 0, max_error_rad = 0;
+  Pose2D last;
+};
+
+RunResult Fly(const PlanarSlamOptions& options, uint64_t seed, bool odometry) {
+  PlanarSlam slam(options, seed);
+  std::mt19937_64 rng(seed + 100);
+  std::normal_distribution<double> n(0, 1);
+  const std::vector<Pose2D> path = Loop();
+  RunResult out;
+  for (size_t i = 0; i < path.size(); ++i) {
+    MotionPrior prior = UnknownMotion(0.1, 2.0, 2.0);
+    if (odometry && i > 0) {
+      prior.delta = path[i - 1].Inverse() * path[i];
+      prior.delta.translation += Eigen::Vector2d(0.01 * n(rng), 0.01 * n(rng));
+      prior.delta.yaw_rad += 0.005 * n(rng);
+      prior.covariance = Eigen::Vector3d(1e-4, 1e-4, 2.5e-5).asDiagonal();
+    }
+    const SlamUpdate u = slam.Update(HokuyoScan(path[i], &rng), prior);
+    EXPECT_TRUE(u.used);
+    // The map's frame is the first pose's.
+    const Pose2D truth = path[0].Inverse() * path[i];
+    out.max_error_m =
+        std::max(out.max_error_m, (u.world_T_body.translation - truth.translation).norm());
+    out.max_error_rad =
+        std::max(out.max_error_rad,
+                 std::abs(geometry::NormalizeAngle(u.world_T_body.yaw_rad - truth.yaw_rad)));
+    out.last = u.world_T_body;
+  }
+  return out;
+}
+
+TEST(PlanarSlamTest, ScanMatchProposalFollowsALoopFromScansAlone) {
+  PlanarSlamOptions o;
+  o.particles = 10;
+  const RunResult r = Fly(o, 1, /*odometry=*/false);
+  EXPECT_LT(r.max_error_m, 0.05);
+  EXPECT_LT(r.max_error_rad, 0.02);
+}
+
+TEST(PlanarSlamTest, WallLineProposalFollowsALoopWithOdometry) {
+  PlanarSlamOptions o;
+  o.particles = 10;
+  o.proposal = Proposal::kImu;
+  const RunResult r = Fly(o, 2, /*odometry=*/true);
+  EXPECT_LT(r.max_error_m, 0.05);
+  EXPECT_LT(r.max_error_rad, 0.02);
+}
+
+TEST(PlanarSlamTest, TheSameSeedGivesTheSameTrajectory) {
+  PlanarSlamOptions o;
+  o.particles = 5;
+  const RunResult a = Fly(o, 9, false), b = Fly(o, 9, false);
+  EXPECT_EQ(a.last.translation, b.last.translation);
+  EXPECT_EQ(a.last.yaw_rad, b.last.yaw_rad);
+}
+
+TEST(PlanarSlamTest, AnEmptyScanIsReportedNotUsed) {
+  PlanarSlam slam(PlanarSlamOptions(), 1);
+  std::mt19937_64 rng(1);
+  slam.Update(HokuyoScan(P(0, 0, 0), &rng), MotionPrior());
+  drivers::RangeScan empty = HokuyoScan(P(0, 0, 0), &rng);
+  for (float& r : empty.ranges_m) r = std::numeric_limits<float>::quiet_NaN();
+  const SlamUpdate u = slam.Update(empty, MotionPrior());
+  EXPECT_FALSE(u.used);
+  EXPECT_NE(u.health.state, LocalizationState::kOk);
+  EXPECT_NE(u.health.reason.find("valid beams"), std::string::npos);
+  MotionPrior bad;
+  bad.delta.yaw_rad = std::nan("");
+  EXPECT_FALSE(slam.Update(HokuyoScan(P(0, 0, 0), &rng), bad).used);
+  EXPECT_TRUE(slam.last().world_T_body.translation.allFinite());
+}
+
+TEST(PlanarSlamTest, NanAndOutOfRangeBeamsAreIgnored) {
+  PlanarSlamOptions o;
+  o.particles = 5;
+  PlanarSlam slam(o, 3);
+  std::mt19937_64 rng(3);
+  const std::vector<Pose2D> path = Loop();
+  for (size_t i = 0; i < 40; ++i) {
+    drivers::RangeScan s = HokuyoScan(path[i], &rng);
+    for (size_t b = 0; b < s.ranges_m.size(); b += 7) s.ranges_m[b] = std::nan("");
+    for (size_t b = 3; b < s.ranges_m.size(); b += 11) s.ranges_m[b] = -1.f;
+    for (size_t b = 5; b < s.ranges_m.size(); b += 13) s.ranges_m[b] = 1e6f;
+    const SlamUpdate u = slam.Update(s, UnknownMotion(0.1, 2.0, 2.0));
+    const Pose2D truth = path[0].Inverse() * path[i];
+    EXPECT_LT((u.world_T_body.translation - truth.translation).norm(), 0.05) << i;
+  }
+}
+
+TEST(PlanarSlamTest, OptionsParseAndRejectUnknownKeys) {
+  const YAML::Node good =
+      YAML::Load("slam: {particles: 12, proposal: imu, matcher: {max_search_deg: 30}}");
+  config::YamlChecker c("test.yaml");
+  PlanarSlamOptions o;
+  ASSERT_TRUE(ParsePlanarSlamOptions(good["slam"], &c, &o)) << c.errors();
+  EXPECT_EQ(o.particles, 12);
+  EXPECT_EQ(o.proposal, Proposal::kImu);
+  EXPECT_NEAR(o.matcher.max_search_rad, M_PI / 6, 1e-12);
+  const YAML::Node bad = YAML::Load("slam: {particle: 12}");
+  config::YamlChecker c2("test.yaml");
+  PlanarSlamOptions o2;
+  EXPECT_FALSE(ParsePlanarSlamOptions(bad["slam"], &c2, &o2));
+  EXPECT_NE(c2.errors().find("particle"), std::string::npos);
+  EXPECT_EQ(o2.particles, PlanarSlamOptions().particles);
+}
+
+}  // namespace
+}  // namespace kestrel::agent::slam

@@ -1,0 +1,267 @@
+#include "agent/slam/scan_matcher.h"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <deque>
+
+namespace kestrel::agent::slam {
+namespace {
+
+using geometry::NormalizeAngle;
+using geometry::Pose2D;
+
+// The grid's occupancy evidence over a window of cells, max-pooled at 2^level cells: level h at
+// (x, y) is the largest evidence in [x, x + 2^h) × [y, y + 2^h), an upper bound for any finer
+// candidate in that square.
+class EvidencePyramid {
+ public:
+  EvidencePyramid(const OccupancyGrid& grid, const Eigen::Vector2i& min_cell,
+                  const Eigen::Vector2i& max_cell, int levels)
+      : origin_(min_cell),
+        width_(max_cell.x() - min_cell.x()),
+        height_(max_cell.y() - min_cell.y()) {
+    levels_.resize(levels);
+    std::vector<float>& base = levels_[0];
+    base.resize(static_cast<size_t>(width_) * height_);
+    for (int y = 0; y < height_; ++y) {
+      for (int x = 0; x < width_; ++x) {
+        // Only evidence of a surface counts: unknown and free space score nothing.
+        const float p = grid.CellProbability(origin_.x() + x, origin_.y() + y);
+        base[static_cast<size_t>(y) * width_ + x] = std::max(0.f, 2.f * p - 1.f);
+      }
+    }
+    std::vector<float> row_max(base.size());
+    for (int h = 1; h < levels; ++h) {
+      const int span = 1 << h;
+      const std::vector<float>& src = levels_[0];
+      // Sliding-window maximum over [x, x + span) along rows, then along columns.
+      for (int y = 0; y < height_; ++y)
+        SlidingMax(&src[static_cast<size_t>(y) * width_], 1, width_, span,
+                   &row_max[static_cast<size_t>(y) * width_]);
+      std::vector<float>& dst = levels_[h];
+      dst.resize(base.size());
+      for (int x = 0; x < width_; ++x) SlidingMax(&row_max[x], width_, height_, span, &dst[x]);
+    }
+  }
+
+  int levels() const { return static_cast<int>(levels_.size()); }
+  float At(int level, int cx, int cy) const {
+    const int x = cx - origin_.x(), y = cy - origin_.y();
+    if (x < 0 || y < 0 || x >= width_ || y >= height_) return 0.f;
+    return levels_[level][static_cast<size_t>(y) * width_ + x];
+  }
+
+ private:
+  // out[i] = max(in[i .. i + span)) over n values spaced by stride.
+  static void SlidingMax(const float* in, int stride, int n, int span, float* out) {
+    std::deque<int> window;  // indices of decreasing values
+    for (int i = n - 1; i >= 0; --i) {
+      while (!window.empty() &&
+             in[static_cast<size_t>(window.back()) * stride] <= in[static_cast<size_t>(i) * stride])
+        window.pop_back();
+      window.push_back(i);
+      while (window.front() >= i + span) window.pop_front();
+      out[static_cast<size_t>(i) * stride] = in[static_cast<size_t>(window.front()) * stride];
+    }
+  }
+
+  Eigen::Vector2i origin_;
+  int width_, height_;
+  std::vector<std::vector<float>> levels_;
+};
+
+struct Candidate {
+  int rotation = 0;
+  int dx = 0, dy = 0;  // cell offset of the translation from the window's centre
+  float score = 0;
+};
+
+}  // namespace
+
+double ScanMatcher::Score(const OccupancyGrid& grid,
+                          const std::vector<Eigen::Vector2d>& points_body,
+                          const Pose2D& world_T_body, double* log_likelihood) const {
+  if (points_body.empty()) {
+    if (log_likelihood) *log_likelihood = 0;
+    return 0;
+  }
+  double sum = 0, sum_r2 = 0;
+  for (const Eigen::Vector2d& p : points_body) {
+    const double m = grid.SurfaceLikelihood(world_T_body * p, options_.field_sigma_m, nullptr);
+    sum += m;
+    sum_r2 += (1 - m) * (1 - m);
+  }
+  if (log_likelihood) {
+    const double s = options_.residual_sigma;
+    const double n = static_cast<double>(points_body.size());
+    *log_likelihood = -sum_r2 / (2 * s * s) * std::min(1.0, options_.independent_samples / n);
+  }
+  return sum / static_cast<double>(points_body.size());
+}
+
+ScanMatch ScanMatcher::Refine(const OccupancyGrid& grid,
+                              const std::vector<Eigen::Vector2d>& points_body,
+                              const Pose2D& initial, const Pose2D& prior_mean,
+                              const Eigen::Matrix3d& prior_information) const {
+  // Gauss-Newton on Σ (1 − M(T(ξ) p_i))² (as Kohlbrecher et al. 2011, eq. 7-13, but with M the
+  // grid's surface likelihood field instead of its interpolated occupancy), plus the prior.
+  ScanMatch out;
+  out.world_T_body = initial;
+  Pose2D pose = initial;
+  const double s2 = options_.residual_sigma * options_.residual_sigma;
+  const double k =
+      std::max(1.0, static_cast<double>(points_body.size()) / options_.independent_samples);
+  Eigen::Matrix3d h = Eigen::Matrix3d::Zero();
+  for (int it = 0; it < std::max(1, options_.iterations); ++it) {
+    h.setZero();
+    Eigen::Vector3d b = Eigen::Vector3d::Zero();
+    const double c = std::cos(pose.yaw_rad), s = std::sin(pose.yaw_rad);
+    for (const Eigen::Vector2d& p : points_body) {
+      const Eigen::Vector2d w = pose * p;
+      Eigen::Vector2d g;
+      const double m = grid.SurfaceLikelihood(w, options_.field_sigma_m, &g);
+      // ∂w/∂yaw for w = R(yaw) p + t.
+      const double dwx = -s * p.x() - c * p.y(), dwy = c * p.x() - s * p.y();
+      const Eigen::Vector3d j(g.x(), g.y(), g.x() * dwx + g.y() * dwy);
+      h += j * j.transpose();
+      b += j * (1 - m);
+    }
+    // In information units: residuals over s², divided by the dependence factor.
+    h /= s2 * k;
+    b /= s2 * k;
+    Eigen::Vector3d prior_residual(prior_mean.translation.x() - pose.translation.x(),
+                                   prior_mean.translation.y() - pose.translation.y(),
+                                   NormalizeAngle(prior_mean.yaw_rad - pose.yaw_rad));
+    h += prior_information;
+    b += prior_information * prior_residual;
+    // A little damping keeps a flat map (nothing seen yet) from giving a wild step.
+    Eigen::Matrix3d damped = h;
+    damped.diagonal() += Eigen::Vector3d::Constant(1e-6);
+    const Eigen::Vector3d step = damped.ldlt().solve(b);
+    if (!step.allFinite()) break;
+    // Bound a step to a few cells: the linearisation holds only that far.
+    const double max_step_m = 3 * grid.resolution_m();
+    Eigen::Vector3d bounded = step;
+    const double t = bounded.head<2>().norm();
+    if (t > max_step_m) bounded *= max_step_m / t;
+    if (std::abs(bounded.z()) > 0.1) bounded *= 0.1 / std::abs(bounded.z());
+    pose.translation += bounded.head<2>();
+    pose.yaw_rad = NormalizeAngle(pose.yaw_rad + bounded.z());
+    if (bounded.head<2>().norm() < options_.converged_step_m &&
+        std::abs(bounded.z()) < options_.converged_step_rad) {
+      out.converged = true;
+      break;
+    }
+  }
+  out.world_T_body = pose;
+  out.score = Score(grid, points_body, pose, &out.log_likelihood);
+  Eigen::Matrix3d info = h;
+  info.diagonal() +=
+      Eigen::Vector3d(1e-2, 1e-2, 1e-2);  // bounded covariance where the map says nothing
+  out.covariance = info.inverse();
+  out.converged = out.score >= options_.min_score;
+  return out;
+}
+
+ScanMatch ScanMatcher::Search(const OccupancyGrid& grid,
+                              const std::vector<Eigen::Vector2d>& points_body,
+                              const Pose2D& initial, double window_m, double window_rad) const {
+  ScanMatch none;
+  none.world_T_body = initial;
+  Eigen::Vector2i map_min, map_max;
+  if (points_body.empty() || !grid.Bounds(&map_min, &map_max)) return none;
+  const double res = grid.resolution_m();
+  window_m = std::clamp(window_m, res, options_.max_search_m);
+  window_rad = std::clamp(window_rad, 0.0, options_.max_search_rad);
+  const int window_cells = static_cast<int>(std::ceil(window_m / res));
+  // Levels such that the coarsest square spans the window.
+  int levels = 1;
+  while ((1 << (levels - 1)) < 2 * window_cells + 1 && levels < 8) ++levels;
+  const EvidencePyramid pyramid(grid, map_min, map_max, levels);
+
+  // The scan rotated by each candidate yaw, as cells relative to the window's centre.
+  double max_range = 0;
+  for (const Eigen::Vector2d& p : points_body) max_range = std::max(max_range, p.norm());
+  // An angular step that moves the farthest point by about one cell, at most the option's step.
+  const double step_rad =
+      std::min(options_.search_step_rad,
+               std::acos(std::clamp(
+                   1 - res * res / (2 * std::max(max_range * max_range, res * res)), -1.0, 1.0)));
+  const int n_rot =
+      window_rad > 0 ? static_cast<int>(std::ceil(window_rad / std::max(step_rad, 1e-4))) : 0;
+  std::vector<std::vector<Eigen::Vector2i>> rotated(2 * n_rot + 1);
+  for (int r = -n_rot; r <= n_rot; ++r) {
+    Pose2D t = initial;
+    t.yaw_rad = initial.yaw_rad + r * step_rad;
+    std::vector<Eigen::Vector2i>& cells = rotated[r + n_rot];
+    cells.reserve(points_body.size());
+    for (const Eigen::Vector2d& p : points_body) {
+      const Eigen::Vector2d w = t * p;
+      cells.emplace_back(static_cast<int>(std::floor(w.x() / res)),
+                         static_cast<int>(std::floor(w.y() / res)));
+    }
+  }
+  const float inv_n = 1.0f / static_cast<float>(points_body.size());
+  auto score = [&](int level, int rotation, int dx, int dy) {
+    float sum = 0;
+    for (const Eigen::Vector2i& c : rotated[rotation])
+      sum += pyramid.At(level, c.x() + dx, c.y() + dy);
+    return sum * inv_n;
+  };
+
+  // Branch and bound: best first at each level, pruning squares whose bound is below the best.
+  const int top = levels - 1, top_span = 1 << top;
+  std::vector<Candidate> roots;
+  for (int r = 0; r < static_cast<int>(rotated.size()); ++r) {
+    for (int dx = -window_cells; dx <= window_cells; dx += top_span) {
+      for (int dy = -window_cells; dy <= window_cells; dy += top_span)
+        roots.push_back({r, dx, dy, score(top, r, dx, dy)});
+    }
+  }
+  std::sort(roots.begin(), roots.end(),
+            [](const Candidate& a, const Candidate& b) { return a.score > b.score; });
+  Candidate best{0, 0, 0, static_cast<float>(options_.min_score) * 0.5f};
+  bool found = false;
+  // Depth-first over (candidate, level) with an explicit stack.
+  struct Node {
+    Candidate c;
+    int level;
+  };
+  std::vector<Node> stack;
+  for (auto it = roots.rbegin(); it != roots.rend(); ++it) stack.push_back({*it, top});
+  while (!stack.empty()) {
+    const Node node = stack.back();
+    stack.pop_back();
+    if (node.c.score <= best.score) continue;
+    if (node.level == 0) {
+      best = node.c;
+      found = true;
+      continue;
+    }
+    const int half = 1 << (node.level - 1);
+    Candidate children[4] = {};
+    int n = 0;
+    for (int ox = 0; ox < 2; ++ox) {
+      for (int oy = 0; oy < 2; ++oy) {
+        const int dx = node.c.dx + ox * half, dy = node.c.dy + oy * half;
+        if (dx > window_cells || dy > window_cells) continue;
+        children[n++] = {node.c.rotation, dx, dy, score(node.level - 1, node.c.rotation, dx, dy)};
+      }
+    }
+    for (int i = 1; i < n; ++i) {  // ascending, so that the best is explored first
+      for (int j = i; j > 0 && children[j].score < children[j - 1].score; --j)
+        std::swap(children[j], children[j - 1]);
+    }
+    for (int i = 0; i < n; ++i) {
+      if (children[i].score > best.score) stack.push_back({children[i], node.level - 1});
+    }
+  }
+  if (!found) return none;
+  Pose2D coarse = initial;
+  coarse.yaw_rad = NormalizeAngle(initial.yaw_rad + (best.rotation - n_rot) * step_rad);
+  coarse.translation += Eigen::Vector2d(best.dx, best.dy) * res;
+  return Refine(grid, points_body, coarse, coarse, Eigen::Matrix3d::Zero());
+}
+
+}  // namespace kestrel::agent::slam

@@ -1,0 +1,71 @@
+#pragma once
+// Matches a scan against an occupancy grid: a correlative search over a window of poses on a
+// coarse-to-fine pyramid (for large, unknown motion) and Gauss-Newton refinement on the
+// interpolated map (Hector SLAM's), giving a pose, a score and the Hessian's covariance.
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "agent/slam/occupancy_grid.h"
+#include "shared/geometry/pose2d.h"
+
+namespace kestrel::agent::slam {
+
+struct ScanMatcherOptions {
+  // Correlative search: window half-sizes cap the motion prior's 3σ, and its steps.
+  double max_search_m = 1.5;
+  double max_search_rad = 0.8;
+  double search_step_rad = 0.01;
+  // Skip the correlative search when the prior's 3σ is within this (small, IMU-predicted motion).
+  double refine_only_below_m = 0.05;
+  double refine_only_below_rad = 0.05;
+  // The likelihood field's spread around each cell's mean return
+  // (OccupancyGrid::SurfaceLikelihood).
+  double field_sigma_m = 0.05;
+  // Gauss-Newton refinement: at most this many iterations, stopping below these steps.
+  int iterations = 10;
+  double converged_step_m = 1e-4;
+  double converged_step_rad = 1e-4;
+  // The likelihood of a scan: each point's residual 1 − M (M the surface likelihood) is Gaussian
+  // with this sigma, but neighbouring points are far from independent, so a scan counts as at
+  // most independent_samples measurements (GMapping's beam skipping has the same aim): without
+  // this the particle weights collapse at every scan.
+  double residual_sigma = 0.3;
+  double independent_samples = 30;
+  // Below this score (mean surface likelihood at the points) the match is not trusted.
+  double min_score = 0.2;
+};
+
+struct ScanMatch {
+  geometry::Pose2D world_T_body;
+  double score = 0;  // mean surface likelihood at the points, 0..1
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Identity();  // of (x, y, yaw), from the Hessian
+  double log_likelihood = 0;  // of the scan at the pose, tempered (for particle weights)
+  bool converged = false;
+};
+
+class ScanMatcher {
+ public:
+  explicit ScanMatcher(const ScanMatcherOptions& options) : options_(options) {}
+
+  // Searches the window around initial (half-sizes window_m, window_rad) for the pose that best
+  // explains points_body (end points of beams with a return) by branch and bound over a max-pooled
+  // pyramid of the grid (Hess et al. 2016, "Real-time loop closure in 2D LIDAR SLAM"), then
+  // refines it. Returns initial with converged = false when nothing in the window fits.
+  ScanMatch Search(const OccupancyGrid& grid, const std::vector<Eigen::Vector2d>& points_body,
+                   const geometry::Pose2D& initial, double window_m, double window_rad) const;
+  // Refines initial by Gauss-Newton on the interpolated grid, pulled toward prior_mean with the
+  // information matrix prior_information (zero: no prior), which keeps a corridor's free direction
+  // from running away.
+  ScanMatch Refine(const OccupancyGrid& grid, const std::vector<Eigen::Vector2d>& points_body,
+                   const geometry::Pose2D& initial, const geometry::Pose2D& prior_mean,
+                   const Eigen::Matrix3d& prior_information) const;
+  // The score of the scan at a pose and its tempered log-likelihood (no search).
+  double Score(const OccupancyGrid& grid, const std::vector<Eigen::Vector2d>& points_body,
+               const geometry::Pose2D& world_T_body, double* log_likelihood) const;
+
+ private:
+  ScanMatcherOptions options_;
+};
+
+}  // namespace kestrel::agent::slam

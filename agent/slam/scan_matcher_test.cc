@@ -1,0 +1,103 @@
+#include "agent/slam/scan_matcher.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+
+#include "agent/slam/testing/synthetic_scan.h"
+
+namespace kestrel::agent::slam {
+namespace {
+
+using geometry::Pose2D;
+
+Pose2D P(double x, double y, double yaw) {
+  Pose2D p;
+  p.translation = Eigen::Vector2d(x, y);
+  p.yaw_rad = yaw;
+  return p;
+}
+
+// An L-shaped room with a pillar: no symmetry a matcher could confuse.
+std::vector<geometry::Segment2D> World() {
+  std::vector<geometry::Segment2D> w = {
+      {{-2, -2}, {6, -2}},    {{6, -2}, {6, 1}},       {{6, 1}, {2, 1}},       {{2, 1}, {2, 4}},
+      {{2, 4}, {-2, 4}},      {{-2, 4}, {-2, -2}},     {{0.5, 0.3}, {1, 0.3}}, {{1, 0.3}, {1, 0.8}},
+      {{1, 0.8}, {0.5, 0.8}}, {{0.5, 0.8}, {0.5, 0.3}}};
+  return w;
+}
+
+std::vector<Eigen::Vector2d> Points(const drivers::RangeScan& s) {
+  std::vector<Eigen::Vector2d> p;
+  for (size_t i = 0; i < s.ranges_m.size(); ++i) {
+    if (!std::isfinite(s.ranges_m[i])) continue;
+    const double a = s.angle_min_rad + i * s.angle_increment_rad;
+    p.emplace_back(s.ranges_m[i] * std::cos(a), s.ranges_m[i] * std::sin(a));
+  }
+  return p;
+}
+
+OccupancyGrid MapFrom(const Pose2D& pose, std::mt19937_64* rng) {
+  OccupancyGrid g{OccupancyGridOptions()};
+  testing::ScanGeometry geo;
+  geo.beams = 1081;
+  geo.angle_min_rad = -0.75 * M_PI;
+  geo.angle_increment_rad = 1.5 * M_PI / 1080;
+  for (int i = 0; i < 3; ++i) {
+    const auto pts = Points(testing::Scan(World(), pose, geo, 0.01, rng));
+    std::vector<Eigen::Vector2d> ends;
+    for (const auto& p : pts) ends.push_back(pose * p);
+    g.InsertRays(pose.translation, ends, std::vector<uint8_t>(ends.size(), 1));
+  }
+  return g;
+}
+
+TEST(ScanMatcherTest, SearchFindsALargeUnknownMotion) {
+  std::mt19937_64 rng(3);
+  const OccupancyGrid grid = MapFrom(P(0, 0, 0), &rng);
+  const Pose2D truth = P(0.45, -0.3, 0.35);
+  const auto pts = Points(testing::Scan(World(), truth, testing::ScanGeometry(), 0.01, &rng));
+  const ScanMatcher matcher{ScanMatcherOptions()};
+  const ScanMatch m = matcher.Search(grid, pts, P(0, 0, 0), 1.0, 0.6);
+  ASSERT_TRUE(m.converged);
+  EXPECT_NEAR(m.world_T_body.translation.x(), truth.translation.x(), 0.02);
+  EXPECT_NEAR(m.world_T_body.translation.y(), truth.translation.y(), 0.02);
+  EXPECT_NEAR(m.world_T_body.yaw_rad, truth.yaw_rad, 0.01);
+  EXPECT_GT(m.score, 0.5);
+}
+
+TEST(ScanMatcherTest, RefineConvergesFromAFewCentimetres) {
+  std::mt19937_64 rng(4);
+  const OccupancyGrid grid = MapFrom(P(0, 0, 0), &rng);
+  const Pose2D truth = P(0.2, 0.1, 0.05);
+  const auto pts = Points(testing::Scan(World(), truth, testing::ScanGeometry(), 0.01, &rng));
+  const ScanMatcher matcher{ScanMatcherOptions()};
+  const Pose2D start = P(0.23, 0.08, 0.07);
+  const ScanMatch m = matcher.Refine(grid, pts, start, start, Eigen::Matrix3d::Zero());
+  ASSERT_TRUE(m.converged);
+  EXPECT_NEAR(m.world_T_body.translation.x(), 0.2, 0.01);
+  EXPECT_NEAR(m.world_T_body.translation.y(), 0.1, 0.01);
+  EXPECT_NEAR(m.world_T_body.yaw_rad, 0.05, 0.005);
+  // The covariance is a real one: positive definite and small where the map constrains.
+  EXPECT_GT(m.covariance.determinant(), 0);
+  EXPECT_LT(m.covariance(0, 0), 1e-3);
+}
+
+TEST(ScanMatcherTest, AScanOfSomewhereElseIsNotTrusted) {
+  std::mt19937_64 rng(5);
+  const OccupancyGrid grid = MapFrom(P(0, 0, 0), &rng);
+  // A round room far from anything mapped: no straight wall to slide onto the map's.
+  std::vector<geometry::Segment2D> other;
+  for (int i = 0; i < 64; ++i) {
+    const double a = 2 * M_PI * i / 64, b = 2 * M_PI * (i + 1) / 64;
+    other.push_back({{25 + 2.7 * std::cos(a), 21 + 2.7 * std::sin(a)},
+                     {25 + 2.7 * std::cos(b), 21 + 2.7 * std::sin(b)}});
+  }
+  const auto pts = Points(testing::Scan(other, P(25, 21, 0), testing::ScanGeometry(), 0.01, &rng));
+  const ScanMatcher matcher{ScanMatcherOptions()};
+  EXPECT_FALSE(matcher.Search(grid, pts, P(0, 0, 0), 1.0, 0.5).converged);
+  EXPECT_FALSE(matcher.Search(grid, {}, P(0, 0, 0), 1.0, 0.5).converged);
+}
+
+}  // namespace
+}  // namespace kestrel::agent::slam
