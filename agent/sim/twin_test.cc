@@ -47,7 +47,7 @@ TEST(TwinTest, ShippedConfigLoadsEveryDevice) {
   EXPECT_DOUBLE_EQ(c.vehicle.size_m.x(), 0.69);
   EXPECT_EQ(c.laser.beams, 1081);
   EXPECT_GE(c.vehicle.physics_rate_hz, 500);
-  EXPECT_EQ(c.range_sensors.model, RangeSensorModel::kSonar);
+  EXPECT_EQ(c.range_sensors.model, RangeSensorModel::kLeddar);  // a 21 m chamber: the paper's choice
   EXPECT_GE(c.ir_tracking.cameras.size(), 2u);
 }
 
@@ -70,8 +70,8 @@ TEST(TwinTest, StartsLandedOnTheBoilerPlatformAndEverySensorRunsAtItsRate) {
   }
   EXPECT_NEAR(scans, 80, 1);  // 40 Hz
   EXPECT_NEAR(imu, 400, 1);   // 200 Hz
-  EXPECT_NEAR(down, 20, 1);   // 10 Hz
-  EXPECT_NEAR(up, 20, 1);
+  EXPECT_NEAR(down, 100, 1);  // 50 Hz (Leddar M16)
+  EXPECT_NEAR(up, 100, 1);
   EXPECT_NEAR(static_cast<double>(ir), 200, 2);  // 100 Hz
   EXPECT_EQ(twin->physics_steps(), 2000u);       // 1 kHz
   // Resting on the platform with the motors off: nothing moved, nothing was hit.

@@ -4,34 +4,78 @@
 #include <algorithm>
 #include <cmath>
 #include <deque>
+#include <limits>
 
 namespace kestrel::agent::slam {
+double g_debug_bnb = 0;  // DEBUG
 namespace {
 
 using geometry::NormalizeAngle;
 using geometry::Pose2D;
 
-// The grid's occupancy evidence over a window of cells, max-pooled at 2^level cells: level h at
-// (x, y) is the largest evidence in [x, x + 2^h) × [y, y + 2^h), an upper bound for any finer
-// candidate in that square.
+// The grid's occupancy evidence over a window of cells, blurred by the search kernel and
+// max-pooled at 2^level cells: level h at (x, y) is the largest blurred evidence in
+// [x, x + 2^h) × [y, y + 2^h), an upper bound for any finer candidate in that square.
 class EvidencePyramid {
  public:
   EvidencePyramid(const OccupancyGrid& grid, const Eigen::Vector2i& min_cell,
-                  const Eigen::Vector2i& max_cell, int levels)
+                  const Eigen::Vector2i& max_cell, int levels, double blur_cells)
       : origin_(min_cell),
         width_(max_cell.x() - min_cell.x()),
         height_(max_cell.y() - min_cell.y()) {
     levels_.resize(levels);
     std::vector<float>& base = levels_[0];
-    base.resize(static_cast<size_t>(width_) * height_);
+    const size_t n = static_cast<size_t>(width_) * height_;
+    // The kernel reaches this far: a point that just misses a wall (a beam between two of the
+    // map's, a lattice pose half a cell off) still counts, less.
+    const int reach = blur_cells > 0 ? static_cast<int>(std::ceil(2 * blur_cells)) : 0;
+    std::vector<float> kernel(static_cast<size_t>(reach) + 1, 1.f);
+    for (int d = 1; d <= reach; ++d)
+      kernel[d] = static_cast<float>(std::exp(-0.5 * d * d / (blur_cells * blur_cells)));
+    // Only evidence of a surface counts: unknown and free space score nothing.
+    std::vector<float> evidence(n);
     for (int y = 0; y < height_; ++y) {
       for (int x = 0; x < width_; ++x) {
-        // Only evidence of a surface counts: unknown and free space score nothing.
         const float p = grid.CellProbability(origin_.x() + x, origin_.y() + y);
-        base[static_cast<size_t>(y) * width_ + x] = std::max(0.f, 2.f * p - 1.f);
+        evidence[static_cast<size_t>(y) * width_ + x] = std::max(0.f, 2.f * p - 1.f);
       }
     }
-    std::vector<float> row_max(base.size());
+    // A Gaussian factors into rows and columns, and so does the largest weighted neighbour.
+    std::vector<float> rows(n);
+    for (int y = 0; y < height_; ++y) {
+      const float* in = &evidence[static_cast<size_t>(y) * width_];
+      float* out = &rows[static_cast<size_t>(y) * width_];
+      for (int x = 0; x < width_; ++x) out[x] = in[x];
+      for (int x = 0; x < width_; ++x) {
+        const float v = in[x];
+        if (v <= 0.f) continue;
+        for (int d = 1; d <= reach; ++d) {
+          const float w = v * kernel[d];
+          if (x - d >= 0) out[x - d] = std::max(out[x - d], w);
+          if (x + d < width_) out[x + d] = std::max(out[x + d], w);
+        }
+      }
+    }
+    base = rows;
+    for (int y = 0; y < height_; ++y) {
+      const float* in = &rows[static_cast<size_t>(y) * width_];
+      for (int x = 0; x < width_; ++x) {
+        const float v = in[x];
+        if (v <= 0.f) continue;
+        for (int d = 1; d <= reach; ++d) {
+          const float w = v * kernel[d];
+          if (y - d >= 0) {
+            float& o = base[static_cast<size_t>(y - d) * width_ + x];
+            o = std::max(o, w);
+          }
+          if (y + d < height_) {
+            float& o = base[static_cast<size_t>(y + d) * width_ + x];
+            o = std::max(o, w);
+          }
+        }
+      }
+    }
+    std::vector<float> row_max(n);
     for (int h = 1; h < levels; ++h) {
       const int span = 1 << h;
       const std::vector<float>& src = levels_[0];
@@ -40,7 +84,7 @@ class EvidencePyramid {
         SlidingMax(&src[static_cast<size_t>(y) * width_], 1, width_, span,
                    &row_max[static_cast<size_t>(y) * width_]);
       std::vector<float>& dst = levels_[h];
-      dst.resize(base.size());
+      dst.resize(n);
       for (int x = 0; x < width_; ++x) SlidingMax(&row_max[x], width_, height_, span, &dst[x]);
     }
   }
@@ -104,54 +148,76 @@ ScanMatch ScanMatcher::Refine(const OccupancyGrid& grid,
                               const std::vector<Eigen::Vector2d>& points_body,
                               const Pose2D& initial, const Pose2D& prior_mean,
                               const Eigen::Matrix3d& prior_information) const {
-  // Gauss-Newton on Σ (1 − M(T(ξ) p_i))² (as Kohlbrecher et al. 2011, eq. 7-13, but with M the
-  // grid's surface likelihood field instead of its interpolated occupancy), plus the prior.
+  // Levenberg-Marquardt on Σ (1 − M(T(ξ) p_i))² (as Kohlbrecher et al. 2011, eq. 7-13, but with M
+  // the grid's surface likelihood field instead of its interpolated occupancy), plus the prior. A
+  // step is kept only if it lowers the cost: on a field of narrow Gaussians a bare Gauss-Newton
+  // step from a point two sigmas off a wall overshoots, and the pose wanders off a good match.
   ScanMatch out;
-  out.world_T_body = initial;
-  Pose2D pose = initial;
   const double s2 = options_.residual_sigma * options_.residual_sigma;
   const double k =
       std::max(1.0, static_cast<double>(points_body.size()) / options_.independent_samples);
-  Eigen::Matrix3d h = Eigen::Matrix3d::Zero();
-  for (int it = 0; it < std::max(1, options_.iterations); ++it) {
-    h.setZero();
-    Eigen::Vector3d b = Eigen::Vector3d::Zero();
+  // The cost at pose and, when h is given, the normal equations' h and b there (information
+  // units: residuals over s², divided by the dependence factor).
+  auto evaluate = [&](const Pose2D& pose, Eigen::Matrix3d* h, Eigen::Vector3d* b) {
+    double sum_r2 = 0;
+    if (h) {
+      h->setZero();
+      b->setZero();
+    }
     const double c = std::cos(pose.yaw_rad), s = std::sin(pose.yaw_rad);
     for (const Eigen::Vector2d& p : points_body) {
       const Eigen::Vector2d w = pose * p;
       Eigen::Vector2d g;
-      const double m = grid.SurfaceLikelihood(w, options_.field_sigma_m, &g);
+      const double m = grid.SurfaceLikelihood(w, options_.field_sigma_m, h ? &g : nullptr);
+      sum_r2 += (1 - m) * (1 - m);
+      if (!h) continue;
       // ∂w/∂yaw for w = R(yaw) p + t.
       const double dwx = -s * p.x() - c * p.y(), dwy = c * p.x() - s * p.y();
       const Eigen::Vector3d j(g.x(), g.y(), g.x() * dwx + g.y() * dwy);
-      h += j * j.transpose();
-      b += j * (1 - m);
+      *h += j * j.transpose();
+      *b += j * (1 - m);
     }
-    // In information units: residuals over s², divided by the dependence factor.
-    h /= s2 * k;
-    b /= s2 * k;
-    Eigen::Vector3d prior_residual(prior_mean.translation.x() - pose.translation.x(),
-                                   prior_mean.translation.y() - pose.translation.y(),
-                                   NormalizeAngle(prior_mean.yaw_rad - pose.yaw_rad));
-    h += prior_information;
-    b += prior_information * prior_residual;
-    // A little damping keeps a flat map (nothing seen yet) from giving a wild step.
+    const Eigen::Vector3d prior_residual(prior_mean.translation.x() - pose.translation.x(),
+                                         prior_mean.translation.y() - pose.translation.y(),
+                                         NormalizeAngle(prior_mean.yaw_rad - pose.yaw_rad));
+    if (h) {
+      *h /= s2 * k;
+      *b /= s2 * k;
+      *h += prior_information;
+      *b += prior_information * prior_residual;
+    }
+    return sum_r2 / (s2 * k) + prior_residual.dot(prior_information * prior_residual);
+  };
+
+  Pose2D pose = initial;
+  Eigen::Matrix3d h;
+  Eigen::Vector3d b;
+  double cost = evaluate(pose, &h, &b);
+  double lambda = 1e-3;
+  const double max_step_m = 3 * grid.resolution_m();
+  for (int it = 0; it < std::max(1, options_.iterations); ++it) {
     Eigen::Matrix3d damped = h;
-    damped.diagonal() += Eigen::Vector3d::Constant(1e-6);
-    const Eigen::Vector3d step = damped.ldlt().solve(b);
+    damped.diagonal() += lambda * h.diagonal() + Eigen::Vector3d::Constant(1e-6);
+    Eigen::Vector3d step = damped.ldlt().solve(b);
     if (!step.allFinite()) break;
     // Bound a step to a few cells: the linearisation holds only that far.
-    const double max_step_m = 3 * grid.resolution_m();
-    Eigen::Vector3d bounded = step;
-    const double t = bounded.head<2>().norm();
-    if (t > max_step_m) bounded *= max_step_m / t;
-    if (std::abs(bounded.z()) > 0.1) bounded *= 0.1 / std::abs(bounded.z());
-    pose.translation += bounded.head<2>();
-    pose.yaw_rad = NormalizeAngle(pose.yaw_rad + bounded.z());
-    if (bounded.head<2>().norm() < options_.converged_step_m &&
-        std::abs(bounded.z()) < options_.converged_step_rad) {
-      out.converged = true;
-      break;
+    const double t = step.head<2>().norm();
+    if (t > max_step_m) step *= max_step_m / t;
+    if (std::abs(step.z()) > 0.05) step *= 0.05 / std::abs(step.z());
+    Pose2D next = pose;
+    next.translation += step.head<2>();
+    next.yaw_rad = NormalizeAngle(pose.yaw_rad + step.z());
+    const double next_cost = evaluate(next, nullptr, nullptr);
+    if (next_cost < cost) {
+      pose = next;
+      cost = evaluate(pose, &h, &b);
+      lambda = std::max(1e-6, lambda * 0.3);
+      if (step.head<2>().norm() < options_.converged_step_m &&
+          std::abs(step.z()) < options_.converged_step_rad)
+        break;
+    } else {
+      lambda *= 10;
+      if (lambda > 1e6) break;  // no step downhill: at a minimum
     }
   }
   out.world_T_body = pose;
@@ -178,7 +244,7 @@ ScanMatch ScanMatcher::Search(const OccupancyGrid& grid,
   // Levels such that the coarsest square spans the window.
   int levels = 1;
   while ((1 << (levels - 1)) < 2 * window_cells + 1 && levels < 8) ++levels;
-  const EvidencePyramid pyramid(grid, map_min, map_max, levels);
+  const int top_span = 1 << (levels - 1);
 
   // The scan rotated by each candidate yaw, as cells relative to the window's centre.
   double max_range = 0;
@@ -191,6 +257,8 @@ ScanMatch ScanMatcher::Search(const OccupancyGrid& grid,
   const int n_rot =
       window_rad > 0 ? static_cast<int>(std::ceil(window_rad / std::max(step_rad, 1e-4))) : 0;
   std::vector<std::vector<Eigen::Vector2i>> rotated(2 * n_rot + 1);
+  Eigen::Vector2i scan_min = Eigen::Vector2i::Constant(std::numeric_limits<int>::max());
+  Eigen::Vector2i scan_max = Eigen::Vector2i::Constant(std::numeric_limits<int>::min());
   for (int r = -n_rot; r <= n_rot; ++r) {
     Pose2D t = initial;
     t.yaw_rad = initial.yaw_rad + r * step_rad;
@@ -200,8 +268,21 @@ ScanMatch ScanMatcher::Search(const OccupancyGrid& grid,
       const Eigen::Vector2d w = t * p;
       cells.emplace_back(static_cast<int>(std::floor(w.x() / res)),
                          static_cast<int>(std::floor(w.y() / res)));
+      scan_min = scan_min.cwiseMin(cells.back());
+      scan_max = scan_max.cwiseMax(cells.back());
     }
   }
+  // The pyramid covers only what the candidates can touch; beyond the map (and the kernel's reach
+  // and a coarse square's span) every value is zero, so clipping there keeps the bounds exact.
+  const double blur_cells = options_.search_sigma_m / res;
+  const int reach = static_cast<int>(std::ceil(2 * blur_cells));
+  const Eigen::Vector2i margin = Eigen::Vector2i::Constant(reach + top_span);
+  const Eigen::Vector2i region_min =
+      (scan_min - Eigen::Vector2i::Constant(window_cells)).cwiseMax(map_min - margin);
+  const Eigen::Vector2i region_max =
+      (scan_max + Eigen::Vector2i::Constant(window_cells + top_span)).cwiseMin(map_max + margin);
+  if ((region_max.array() <= region_min.array()).any()) return none;
+  const EvidencePyramid pyramid(grid, region_min, region_max, levels, blur_cells);
   const float inv_n = 1.0f / static_cast<float>(points_body.size());
   auto score = [&](int level, int rotation, int dx, int dy) {
     float sum = 0;
@@ -211,7 +292,7 @@ ScanMatch ScanMatcher::Search(const OccupancyGrid& grid,
   };
 
   // Branch and bound: best first at each level, pruning squares whose bound is below the best.
-  const int top = levels - 1, top_span = 1 << top;
+  const int top = levels - 1;
   std::vector<Candidate> roots;
   for (int r = 0; r < static_cast<int>(rotated.size()); ++r) {
     for (int dx = -window_cells; dx <= window_cells; dx += top_span) {
@@ -258,6 +339,7 @@ ScanMatch ScanMatcher::Search(const OccupancyGrid& grid,
     }
   }
   if (!found) return none;
+  g_debug_bnb = best.score;  // DEBUG
   Pose2D coarse = initial;
   coarse.yaw_rad = NormalizeAngle(initial.yaw_rad + (best.rotation - n_rot) * step_rad);
   coarse.translation += Eigen::Vector2d(best.dx, best.dy) * res;

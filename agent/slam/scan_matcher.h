@@ -16,6 +16,10 @@ struct ScanMatcherOptions {
   double max_search_m = 1.5;
   double max_search_rad = 0.8;
   double search_step_rad = 0.01;
+  // The search scores a point by the nearest surface evidence weighted by a Gaussian of this
+  // sigma: a scan seldom hits the very cells an earlier one did (beams between the map's beams,
+  // the pose lattice half a cell off), and a bare cell lookup then misses the right pose.
+  double search_sigma_m = 0.05;
   // Skip the correlative search when the prior's 3σ is within this (small, IMU-predicted motion).
   double refine_only_below_m = 0.05;
   double refine_only_below_rad = 0.05;

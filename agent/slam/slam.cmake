@@ -15,6 +15,10 @@ target_include_directories(kestrel_slam PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(kestrel_slam PUBLIC kestrel_slam_lines kestrel_slam_filters kestrel_config
                       kestrel_geometry Eigen3::Eigen)
 
+add_library(kestrel_localization STATIC slam/localization.cc)
+target_include_directories(kestrel_localization PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(kestrel_localization PUBLIC kestrel_slam kestrel_slam_filters kestrel_config yaml-cpp)
+
 add_library(kestrel_slam_eval STATIC slam/eval/carmen_log.cc slam/eval/relation_metric.cc)
 target_include_directories(kestrel_slam_eval PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(kestrel_slam_eval PUBLIC kestrel_geometry Eigen3::Eigen)
@@ -32,6 +36,8 @@ if(KESTREL_BUILD_TESTS)
                LIBS kestrel_slam_filters)
   kestrel_test(slam_test SOURCES slam/wall_landmark_test.cc slam/occupancy_grid_test.cc
                slam/scan_matcher_test.cc slam/planar_slam_test.cc LIBS kestrel_slam yaml-cpp)
+  kestrel_test(localization_test SOURCES slam/localization_test.cc
+               LIBS kestrel_localization kestrel_agent_sim kestrel_agent_control kestrel_testing)
   kestrel_test(slam_eval_test SOURCES slam/eval/carmen_log_test.cc slam/eval/relation_metric_test.cc
                LIBS kestrel_slam_eval)
 endif()

@@ -5,7 +5,7 @@ twin:
   vehicle: vehicle/cyberquad_maxi.yaml        # airframe, dynamics, emulated flight controller, battery
   imu: sensors/imu_mikrokopter.yaml
   laser: sensors/hokuyo_utm30lx.yaml
-  range_sensors: sensors/maxbotix_ez4.yaml    # up and down; or sensors/leddar_m16.yaml
+  range_sensors: sensors/leddar_m16.yaml      # up and down: a 21 m chamber needs the Leddar (the paper); or sensors/maxbotix_ez4.yaml
   camera: sensors/camera_ids_ui1490.yaml
   ir_tracking: sensors/wiimote_ir.yaml
   truth_log_rate_hz: 50

@@ -1,0 +1,124 @@
+#include "agent/slam/localization.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "agent/control/velocity_controller.h"
+#include "agent/sim/twin.h"
+#include "agent/sim/twin_config.h"
+#include "shared/testing/test_files.h"
+
+namespace kestrel::agent::slam {
+namespace {
+
+TEST(LocalizationTest, TheShippedConfigLoadsAndABadKeyIsAnError) {
+  LocalizationOptions o;
+  EXPECT_EQ(LoadLocalizationOptions(testing::SourcePath("resources/config/localization.yaml"), &o),
+            "");
+  EXPECT_EQ(o.slam.particles, 30);
+  LocalizationOptions bad;
+  const std::string e =
+      LoadLocalizationOptions(testing::WriteTempFile("localization:\n  particles: 3\n"), &bad);
+  EXPECT_NE(e.find("particles"), std::string::npos) << e;
+  EXPECT_NE(e.find(":2"), std::string::npos) << e;
+  const std::string offset = LoadLocalizationOptions(
+      testing::WriteTempFile("localization:\n  laser_position_body_m: [0.1, 0, 0.1]\n"), &bad);
+  EXPECT_NE(offset.find("vertical axis"), std::string::npos) << offset;
+}
+
+struct Errors {
+  double planar_rms_m = 0, yaw_rms_rad = 0, altitude_rms_m = 0, planar_max_m = 0;
+  int samples = 0;
+  size_t cloud = 0;
+  int levels = 0;
+};
+
+// Flies the twin's boiler on truth-driven velocity control (so that the test exercises
+// localization alone) and compares the estimate with the truth.
+Errors FlyBoiler(uint64_t seed, int particles) {
+  sim::TwinConfig config;
+  EXPECT_EQ(sim::LoadTwinConfig(testing::SourcePath("resources/config/twin.yaml"), &config), "");
+  std::string error;
+  auto twin =
+      sim::Twin::Create(testing::SourcePath("resources/worlds/boiler.yaml"), config, seed, &error);
+  EXPECT_TRUE(twin) << error;
+  if (!twin) return {};
+  LocalizationOptions options;
+  EXPECT_EQ(
+      LoadLocalizationOptions(testing::SourcePath("resources/config/localization.yaml"), &options),
+      "");
+  options.slam.particles = particles;
+  const sim::BodyState& t0 = twin->truth();
+  LocalizationStart start;
+  start.x_m = t0.position_world.x();
+  start.y_m = t0.position_world.y();
+  start.yaw_rad = t0.yaw_rad;
+  start.z_m = t0.position_world.z();
+  Localization loc(options, start, seed);
+  control::VelocityController controller{control::VelocityControllerOptions()};
+
+  // Climb 1.5 m, then along the chamber and back while climbing, turning a little.
+  auto setpoint = [](double t, Eigen::Vector3d* v, double* yaw_rate) {
+    *yaw_rate = 0;
+    if (t < 1.0)
+      *v = Eigen::Vector3d::Zero();
+    else if (t < 4.0)
+      *v = Eigen::Vector3d(0, 0, 0.5);
+    else if (t < 10.0)
+      *v = Eigen::Vector3d(0.3, 0.25, 0.2), *yaw_rate = 0.1;
+    else if (t < 16.0)
+      *v = Eigen::Vector3d(-0.3, -0.1, 0.1), *yaw_rate = -0.1;
+    else
+      *v = Eigen::Vector3d::Zero();
+  };
+  Errors e;
+  const Duration dt = Seconds(0.005);
+  double sum_p = 0, sum_y = 0, sum_z = 0;
+  for (Time now = dt; now <= Seconds(20.0); now += dt) {
+    twin->AdvanceTo(now);
+    const drivers::FlightControllerStatus fc = twin->flight_controller().Status();
+    for (const drivers::ImuSample& s : twin->imu().TakeSamples()) {
+      loc.AddImu(s, fc.roll_rad, fc.pitch_rad, fc.on_ground);
+    }
+    while (auto r = twin->range_down().TakeReading()) loc.AddRange(*r, fc.roll_rad, fc.pitch_rad);
+    while (auto r = twin->range_up().TakeReading()) loc.AddRange(*r, fc.roll_rad, fc.pitch_rad);
+    while (auto s = twin->laser().TakeScan()) loc.AddScan(*s);
+    const sim::BodyState& truth = twin->truth();
+    Eigen::Vector3d v;
+    double yaw_rate;
+    setpoint(ToSeconds(now), &v, &yaw_rate);
+    twin->flight_controller().Command(
+        controller.Update(v, yaw_rate, truth.velocity_world, truth.yaw_rad, fc, ToSeconds(dt)));
+    const PoseEstimate est = loc.Estimate(now);
+    if (!est.valid || now < Seconds(0.5)) continue;
+    const double ep =
+        (est.world_T_body.translation().head<2>() - truth.position_world.head<2>()).norm();
+    const double ey = std::remainder(est.yaw_rad - truth.yaw_rad, 2 * M_PI);
+    const double ez = est.world_T_body.translation().z() - truth.position_world.z();
+    sum_p += ep * ep;
+    sum_y += ey * ey;
+    sum_z += ez * ez;
+    e.planar_max_m = std::max(e.planar_max_m, ep);
+    ++e.samples;
+  }
+  e.planar_rms_m = std::sqrt(sum_p / std::max(1, e.samples));
+  e.yaw_rms_rad = std::sqrt(sum_y / std::max(1, e.samples));
+  e.altitude_rms_m = std::sqrt(sum_z / std::max(1, e.samples));
+  e.cloud = loc.cloud_points();
+  e.levels = static_cast<int>(loc.altitude().levels().size());
+  return e;
+}
+
+TEST(LocalizationTest, TracksTheTruthInTheBoilerWhileClimbingAlongAWall) {
+  const Errors e = FlyBoiler(3, 10);
+  ASSERT_GT(e.samples, 3000);
+  EXPECT_LT(e.planar_rms_m, 0.05) << "max " << e.planar_max_m;
+  EXPECT_LT(e.yaw_rms_rad, 1.0 * M_PI / 180);
+  EXPECT_LT(e.altitude_rms_m, 0.03);
+  EXPECT_GT(e.cloud, 1000u);  // the walls, voxelized
+  EXPECT_GE(e.levels, 1);
+}
+
+}  // namespace
+}  // namespace kestrel::agent::slam

@@ -1,0 +1,28 @@
+# The agent's localization (agent/slam/): planar FastSLAM, velocity EKF, altitude with levels.
+# Defaults are the code's (agent/slam/*.h); the values here are the ones we fly.
+localization:
+  laser_position_body_m: [0, 0, 0.15]   # sensors/hokuyo_utm30lx.yaml
+  range_down_offset_m: 0.10             # sensors/leddar_m16.yaml: 10 cm below the body centre
+  range_up_offset_m: 0.10
+  prior_sigma_m: 0.01                   # the scan's motion prior: velocity estimate × dt, gyro yaw
+  prior_sigma_per_m: 0.2
+  prior_sigma_deg: 0.25
+  prior_sigma_per_rad: 0.1
+  slam_sigma_m: 0.01
+  slam_sigma_deg: 0.3
+  cloud_voxel_m: 0.10
+  cloud_max_points: 200000
+  slam:
+    particles: 30
+    proposal: scan_match
+    lines:
+      split_distance_m: 0.08            # above the 30 mm tube ripple
+    walls:
+      new_landmark_gate: 3.0
+    grid:
+      resolution_m: 0.05
+    matcher:
+      max_search_m: 1.5
+  velocity_ekf: {}
+  altitude_estimator:
+    accel_noise_mps2_per_sqrt_hz: 0.3   # follow the Leddar more than the accelerometer's model
