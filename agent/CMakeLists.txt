@@ -28,7 +28,7 @@ add_library(kestrel_agent_core app/agent.cc app/executors.cc app/loop_counters.c
             app/parameters.cc app/run_report.cc)
 target_include_directories(kestrel_agent_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(kestrel_agent_core PUBLIC KESTREL_RESOURCE_DIR="${PROJECT_SOURCE_DIR}/resources")
-target_link_libraries(kestrel_agent_core PUBLIC kestrel_agent_sim kestrel_agent_control kestrel_agent_link
+target_link_libraries(kestrel_agent_core PUBLIC kestrel_agent_sim kestrel_localization kestrel_agent_control kestrel_agent_link
                       kestrel_mission yaml-cpp nlohmann_json::nlohmann_json Threads::Threads)
 
 add_executable(kestrel-agent app/main.cc)

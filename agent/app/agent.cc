@@ -28,6 +28,17 @@ std::unique_ptr<Agent> Agent::Create(const AgentSetup& setup, ParamStore params,
     }
     a->twin_->SetTruthLog(a->truth_log_.get());
   }
+  slam::LocalizationOptions lo;
+  *error = slam::LoadLocalizationOptions(setup.localization_config_path, &lo);
+  if (!error->empty()) return nullptr;
+  // The map's origin is the takeoff pose, which the agent is told (on hardware: the platform).
+  const sim::BodyState& start = a->twin_->truth();
+  slam::LocalizationStart ls;
+  ls.x_m = start.position_world.x();
+  ls.y_m = start.position_world.y();
+  ls.yaw_rad = start.yaw_rad;
+  ls.z_m = start.position_world.z();
+  a->localization_ = std::make_unique<slam::Localization>(lo, ls, setup.seed);
   a->modes_ =
       std::make_unique<control::ModeManager>(a->ModeOptionsFromParams(), a->vehicle_state());
   control::VelocityControllerOptions vc;
@@ -144,6 +155,7 @@ void Agent::Tick(Time now) {
                                    state.yaw_rad, twin_->flight_controller().Status(), dt_s));
   ForwardModeEvents(now);
   ReadSensors(now);
+  CompareWithTruth(now);
   if (now >= next_telemetry_) {
     PublishTelemetry(now);
     next_telemetry_ += telemetry_period_;
@@ -159,18 +171,58 @@ void Agent::RunMission(const control::VehicleState& state, Time now) {
 }
 
 void Agent::ReadSensors(Time now) {
-  // Every sample is taken, so none piles up in a driver. Until the estimators (issue 4) and the
-  // OCU's motion capture read them, the IMU, range and IR data are counted.
-  while (std::optional<drivers::RangeScan> scan = twin_->laser().TakeScan())
+  // Every sample is taken, so none piles up in a driver; the IR data wait for the OCU's motion
+  // capture and are counted.
+  const drivers::FlightControllerStatus fc = twin_->flight_controller().Status();
+  for (const drivers::ImuSample& s : twin_->imu().TakeSamples()) {
+    localization_->AddImu(s, fc.roll_rad, fc.pitch_rad, fc.on_ground);
+    ++imu_samples_;
+  }
+  for (drivers::RangeSensor* sensor : {&twin_->range_down(), &twin_->range_up()}) {
+    while (std::optional<drivers::RangeReading> r = sensor->TakeReading()) {
+      localization_->AddRange(*r, fc.roll_rad, fc.pitch_rad);
+      ++range_readings_;
+    }
+  }
+  while (std::optional<drivers::RangeScan> scan = twin_->laser().TakeScan()) {
+    localization_->AddScan(*scan);
     PublishScan(*scan, now);
-  imu_samples_ += twin_->imu().TakeSamples().size();
-  if (twin_->range_down().TakeReading()) ++range_readings_;
-  if (twin_->range_up().TakeReading()) ++range_readings_;
+  }
+  if (std::optional<slam::SlamHealth> change = localization_->TakeStateChange()) {
+    // Never a silent jump: the operator hears of every change, with its reason.
+    const protocol::Severity severity =
+        change->state == slam::LocalizationState::kOk         ? protocol::Severity::kInfo
+        : change->state == slam::LocalizationState::kDegraded ? protocol::Severity::kWarning
+                                                              : protocol::Severity::kError;
+    std::string text = std::string("localization ") + slam::LocalizationStateName(change->state);
+    if (!change->reason.empty()) text += ": " + change->reason;
+    link_->SendEvent(severity, text, now);
+  }
   for (size_t c = 0; c < twin_->config().ir_tracking.cameras.size(); ++c) {
     twin_->ir_tracking().TakeReports(static_cast<int>(c), &ir_buffer_);
     twin_->ir_tracking().TakeTruth(static_cast<int>(c), &ir_truth_buffer_);  // a full queue shifts
     ir_reports_ += ir_buffer_.size();
   }
+}
+
+void Agent::CompareWithTruth(Time now) {
+  const slam::PoseEstimate e = localization_->Estimate(now);
+  if (!e.valid) return;
+  const sim::BodyState& truth = twin_->truth();
+  const double planar =
+      (e.world_T_body.translation().head<2>() - truth.position_world.head<2>()).norm();
+  const double yaw_deg = std::abs(std::remainder(e.yaw_rad - truth.yaw_rad, 2 * M_PI)) * 180 / M_PI;
+  const double alt = std::abs(e.world_T_body.translation().z() - truth.position_world.z());
+  LocalizationFigures& f = loc_figures_;
+  ++f.samples;
+  sum_planar2_ += planar * planar;
+  sum_yaw2_ += yaw_deg * yaw_deg;
+  sum_alt2_ += alt * alt;
+  f.planar_max_m = std::max(f.planar_max_m, planar);
+  f.yaw_max_deg = std::max(f.yaw_max_deg, yaw_deg);
+  f.altitude_max_m = std::max(f.altitude_max_m, alt);
+  if (e.health.state == slam::LocalizationState::kDegraded) ++f.ticks_degraded;
+  if (e.health.state == slam::LocalizationState::kLost) ++f.ticks_lost;
 }
 
 void Agent::PublishScan(const drivers::RangeScan& scan, Time now) {
@@ -208,6 +260,24 @@ void Agent::PublishTelemetry(Time now) {
   t.last_command_time_us = ToMicros(modes_->last_command_time());
   ++telemetry_messages_;
   link_->Broadcast(t, now);
+  // The localization's health beside it, so that the operator sees a degraded estimate.
+  const slam::PoseEstimate e = localization_->Estimate(now);
+  protocol::LocalizationStatus l;
+  l.time_us = ToMicros(now);
+  l.state = static_cast<protocol::LocalizationState>(e.health.state);
+  l.effective_sample_size = static_cast<float>(e.health.effective_sample_size);
+  l.association_rate = static_cast<float>(e.health.association_rate);
+  l.scan_match_score = static_cast<float>(e.health.scan_match_score);
+  l.position_sigma_m = static_cast<float>(
+      std::sqrt(std::max(0.0, e.planar_covariance(0, 0) + e.planar_covariance(1, 1))));
+  l.yaw_sigma_rad = static_cast<float>(std::sqrt(std::max(0.0, e.planar_covariance(2, 2))));
+  l.altitude_sigma_m = static_cast<float>(std::sqrt(std::max(0.0, e.altitude_variance_m2)));
+  l.landmarks =
+      static_cast<uint16_t>(std::min<size_t>(0xFFFF, localization_->slam().walls().size()));
+  l.levels =
+      static_cast<uint16_t>(std::min<size_t>(0xFFFF, localization_->altitude().levels().size()));
+  l.reason = e.health.reason;
+  link_->Broadcast(l, now);
 }
 
 void Agent::ForwardModeEvents(Time now) {
@@ -236,6 +306,19 @@ void Agent::OnControllerLost(Time now) {
 
 RunFigures Agent::figures() const {
   RunFigures f;
+  f.localization = loc_figures_;
+  LocalizationFigures& l = f.localization;
+  if (l.samples > 0) {
+    const double n = static_cast<double>(l.samples);
+    l.planar_rms_m = std::sqrt(sum_planar2_ / n);
+    l.yaw_rms_deg = std::sqrt(sum_yaw2_ / n);
+    l.altitude_rms_m = std::sqrt(sum_alt2_ / n);
+  }
+  l.scans_used = localization_->scans_used();
+  l.cloud_points = localization_->cloud_points();
+  l.cloud_dropped = localization_->cloud_dropped();
+  l.levels = localization_->altitude().levels().size();
+  l.walls = localization_->slam().walls().size();
   f.duration_s = ToSeconds(last_tick_);
   f.contacts = twin_->dynamics().contacts().size();
   f.min_obstacle_distance_m = twin_->dynamics().min_clearance_m();

@@ -13,6 +13,7 @@
 #include "agent/control/velocity_controller.h"
 #include "agent/link/operator_link.h"
 #include "agent/sim/twin.h"
+#include "agent/slam/localization.h"
 #include "shared/protocol/udp_socket.h"
 
 namespace kestrel::agent::app {
@@ -21,6 +22,8 @@ struct AgentSetup {
   std::string world_path;
   std::string twin_config_path =
       std::string(KESTREL_RESOURCE_DIR) + "/config/twin.yaml";  // the devices
+  std::string localization_config_path =
+      std::string(KESTREL_RESOURCE_DIR) + "/config/localization.yaml";
   std::string truth_log_path;  // where the twin writes its ground truth; empty: nowhere
   std::optional<mission::Mission> mission;  // flown without an OCU when set
   bool camera = false;  // serve the twin's camera through Aravis ("Fake_1") for a camera pipeline
@@ -29,6 +32,21 @@ struct AgentSetup {
   std::string bind_address = "0.0.0.0";
   protocol::Key key{};
   protocol::LinkEndpoint::LogFn log;  // where log lines go (stderr by default)
+};
+
+// How far the localization's estimate was from the twin's truth over a run (from the first valid
+// estimate on), and how it judged itself.
+struct LocalizationFigures {
+  uint64_t samples = 0;  // ticks compared
+  double planar_rms_m = 0, planar_max_m = 0;
+  double yaw_rms_deg = 0, yaw_max_deg = 0;
+  double altitude_rms_m = 0, altitude_max_m = 0;
+  uint64_t scans_used = 0;
+  uint64_t ticks_degraded = 0, ticks_lost = 0;
+  size_t cloud_points = 0;
+  uint64_t cloud_dropped = 0;
+  size_t levels = 0;
+  size_t walls = 0;
 };
 
 // Figures of a run, for the report.
@@ -43,6 +61,7 @@ struct RunFigures {
   uint64_t ir_reports = 0;
   uint64_t telemetry_messages = 0;
   uint64_t physics_steps = 0;
+  LocalizationFigures localization;
 };
 
 class Agent : public link::OperatorHandler {
@@ -70,6 +89,7 @@ class Agent : public link::OperatorHandler {
   protocol::FlightMode mode() const { return modes_->mode(); }
   const sim::Twin& twin() const { return *twin_; }
   const MissionExecutor* mission() const { return mission_.get(); }
+  const slam::Localization& localization() const { return *localization_; }
   // True once a mission given at start has finished (succeeded or failed): a headless run ends.
   bool mission_done() const { return mission_ && mission_->finished(); }
   // Problems met while running (the truth log failing), for the report; empty when none.
@@ -91,6 +111,7 @@ class Agent : public link::OperatorHandler {
   void ReadSensors(Time now);
   void RunMission(const control::VehicleState& state, Time now);
   void PublishTelemetry(Time now);
+  void CompareWithTruth(Time now);
   void ForwardModeEvents(Time now);
   control::ModeOptions ModeOptionsFromParams() const;
 
@@ -98,6 +119,10 @@ class Agent : public link::OperatorHandler {
   ParamStore params_;
   std::unique_ptr<sim::Twin> twin_;
   std::unique_ptr<sim::TruthLog> truth_log_;
+  std::unique_ptr<slam::Localization> localization_;
+  // Sums for LocalizationFigures.
+  double sum_planar2_ = 0, sum_yaw2_ = 0, sum_alt2_ = 0;
+  LocalizationFigures loc_figures_;
   std::unique_ptr<control::ModeManager> modes_;
   std::unique_ptr<control::VelocityController> velocity_controller_;
   std::unique_ptr<MissionExecutor> mission_;

@@ -24,12 +24,27 @@ std::string RunReportJson(const Agent& agent, const std::string& world_path, uin
   j["min_obstacle_distance_m"] = f.min_obstacle_distance_m;
   j["path_length_m"] = f.path_length_m;
   j["truth_log"] = truth_log_path;
-  // Trajectory errors against the truth join the report once the estimators (issue 4) exist.
   j["sensors"] = {{"laser_scans", f.scans},
                   {"imu_samples", f.imu_samples},
                   {"range_readings", f.range_readings},
                   {"ir_reports", f.ir_reports},
                   {"physics_steps", f.physics_steps}};
+  // The estimate against the twin's truth: the localization's accuracy over this run.
+  const LocalizationFigures& l = f.localization;
+  j["localization"] = {{"samples", l.samples},
+                       {"planar_rms_m", l.planar_rms_m},
+                       {"planar_max_m", l.planar_max_m},
+                       {"yaw_rms_deg", l.yaw_rms_deg},
+                       {"yaw_max_deg", l.yaw_max_deg},
+                       {"altitude_rms_m", l.altitude_rms_m},
+                       {"altitude_max_m", l.altitude_max_m},
+                       {"scans_used", l.scans_used},
+                       {"ticks_degraded", l.ticks_degraded},
+                       {"ticks_lost", l.ticks_lost},
+                       {"cloud_points", l.cloud_points},
+                       {"cloud_dropped", l.cloud_dropped},
+                       {"levels", l.levels},
+                       {"walls", l.walls}};
   j["telemetry_messages"] = f.telemetry_messages;
   const control::VehicleState s = agent.vehicle_state();
   j["final_position_m"] = {s.position_m.x(), s.position_m.y(), s.position_m.z()};

@@ -13,7 +13,7 @@ localization:
   cloud_voxel_m: 0.10
   cloud_max_points: 200000
   slam:
-    particles: 30
+    particles: 3
     proposal: scan_match
     lines:
       split_distance_m: 0.08            # above the 30 mm tube ripple

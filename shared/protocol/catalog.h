@@ -27,6 +27,7 @@ enum class Delivery : uint8_t { kPlain, kRequest, kResponse };
   X(LinkStats,    2, kTelemetry, kPlain)           \
   X(Telemetry,    3, kTelemetry, kPlain)           \
   X(LaserScan,    4, kBulk,      kPlain)           \
+  X(LocalizationStatus, 5, kTelemetry, kPlain)     \
   X(Command,     16, kControl,   kRequest)         \
   X(CommandAck,  17, kControl,   kResponse)        \
   X(Event,       18, kControl,   kRequest)         \

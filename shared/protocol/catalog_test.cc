@@ -77,6 +77,19 @@ void Compare(const LaserScan& a, const LaserScan& b, FieldDiff& d) {
   d("range_max_m", a.range_max_m, b.range_max_m);
   d("ranges_mm", a.ranges_mm, b.ranges_mm);
 }
+void Compare(const LocalizationStatus& a, const LocalizationStatus& b, FieldDiff& d) {
+  d("time_us", a.time_us, b.time_us);
+  d("state", a.state, b.state);
+  d("effective_sample_size", a.effective_sample_size, b.effective_sample_size);
+  d("association_rate", a.association_rate, b.association_rate);
+  d("scan_match_score", a.scan_match_score, b.scan_match_score);
+  d("position_sigma_m", a.position_sigma_m, b.position_sigma_m);
+  d("yaw_sigma_rad", a.yaw_sigma_rad, b.yaw_sigma_rad);
+  d("altitude_sigma_m", a.altitude_sigma_m, b.altitude_sigma_m);
+  d("landmarks", a.landmarks, b.landmarks);
+  d("levels", a.levels, b.levels);
+  d("reason", a.reason, b.reason);
+}
 void Compare(const Command& a, const Command& b, FieldDiff& d) {
   d("command_id", a.command_id, b.command_id);
   d("type", a.type, b.type);
@@ -394,6 +407,7 @@ TEST(CatalogDecodeTest, FailsOnEnumOutOfRange) {
       {command, 23, 4},                      // mode
       {testing::SampleCommandAck(), 6, 2},   // result
       {testing::SampleEvent(), 14, 4},       // severity
+      {testing::SampleLocalizationStatus(), 10, 2},  // state
       {testing::SampleParamList(1), 19, 2},  // params[0].type, after the 7-byte name
   };
   for (const EnumCase& c : cases) {
@@ -421,7 +435,7 @@ TEST(CatalogDecodeTest, CommandType99IsBadValue) {
 
 TEST(CatalogDecodeTest, UnknownIdIsReported) {
   for (uint16_t id :
-       {uint16_t{0}, uint16_t{5}, uint16_t{15}, uint16_t{22}, kFragmentId, uint16_t{0xFFFF}}) {
+       {uint16_t{0}, uint16_t{6}, uint16_t{15}, uint16_t{22}, kFragmentId, uint16_t{0xFFFF}}) {
     Bytes bytes = {static_cast<uint8_t>(id & 0xFF), static_cast<uint8_t>(id >> 8), 1, 2, 3};
     const DecodeResult r = Decode(bytes);
     EXPECT_TRUE(r.unknown_id) << id;
@@ -444,6 +458,7 @@ TEST(CatalogTest, TableMatchesTheDocumentedCatalog) {
       {2, Channel::kTelemetry, Delivery::kPlain, "LinkStats"},
       {3, Channel::kTelemetry, Delivery::kPlain, "Telemetry"},
       {4, Channel::kBulk, Delivery::kPlain, "LaserScan"},
+      {5, Channel::kTelemetry, Delivery::kPlain, "LocalizationStatus"},
       {16, Channel::kControl, Delivery::kRequest, "Command"},
       {17, Channel::kControl, Delivery::kResponse, "CommandAck"},
       {18, Channel::kControl, Delivery::kRequest, "Event"},

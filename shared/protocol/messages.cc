@@ -58,6 +58,15 @@ const char* ToString(Severity s) {
   return "unknown";
 }
 
+const char* ToString(LocalizationState s) {
+  switch (s) {
+    case LocalizationState::kOk: return "ok";
+    case LocalizationState::kDegraded: return "degraded";
+    case LocalizationState::kLost: return "lost";
+  }
+  return "unknown";
+}
+
 uint16_t LaserScan::EncodeRange(float range_m, float range_max_m) {
   if (!(range_m > 0)) return kNoReturn;  // NaN, zero, negative
   if (range_m > range_max_m || std::isinf(range_m)) return kBeyondRange;

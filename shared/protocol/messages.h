@@ -73,6 +73,32 @@ struct Telemetry {
   }
 };
 
+enum class LocalizationState : uint8_t { kOk = 0, kDegraded = 1, kLost = 2 };
+inline bool IsValid(LocalizationState s) { return static_cast<uint8_t>(s) <= 2; }
+const char* ToString(LocalizationState s);
+
+// How well the vehicle knows where it is (the agent's SLAM health), with the estimate it reports.
+struct LocalizationStatus {
+  uint64_t time_us = 0;
+  LocalizationState state = LocalizationState::kOk;
+  float effective_sample_size = 0;    // of the SLAM particles, 1..particles
+  float association_rate = 0;         // extracted wall lines matched to the map, 0..1
+  float scan_match_score = 0;         // laser points explained by the map, 0..1
+  float position_sigma_m = 0;         // planar, one sigma
+  float yaw_sigma_rad = 0;
+  float altitude_sigma_m = 0;
+  uint16_t landmarks = 0;             // walls in the map
+  uint16_t levels = 0;                // ground and ceiling levels in the altitude map
+  std::string reason;                 // why degraded or lost; empty when ok
+
+  template <class S, class F>
+  static void Fields(S& s, F& f) {
+    f(s.time_us); f(s.state); f(s.effective_sample_size); f(s.association_rate);
+    f(s.scan_match_score); f(s.position_sigma_m); f(s.yaw_sigma_rad); f(s.altitude_sigma_m);
+    f(s.landmarks); f(s.levels); f(s.reason);
+  }
+};
+
 // One planar laser scan. Ranges are millimetres; two codes mark beams without a usable range.
 struct LaserScan {
   static constexpr uint16_t kNoReturn = 0;        // no echo, NaN, or rejected reading

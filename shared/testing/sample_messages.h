@@ -79,6 +79,22 @@ inline protocol::LaserScan SampleLaserScan(size_t beams = 1081) {
   return m;
 }
 
+inline protocol::LocalizationStatus SampleLocalizationStatus() {
+  protocol::LocalizationStatus m;
+  m.time_us = 7777777ull;
+  m.state = protocol::LocalizationState::kDegraded;
+  m.effective_sample_size = 12.5f;
+  m.association_rate = 0.75f;
+  m.scan_match_score = 0.3f;
+  m.position_sigma_m = 0.021f;
+  m.yaw_sigma_rad = 0.004f;
+  m.altitude_sigma_m = 0.012f;
+  m.landmarks = 9;
+  m.levels = 3;
+  m.reason = "scan match score 0.30 below 0.35";
+  return m;
+}
+
 inline protocol::Command SampleCommand() {
   protocol::Command m;
   m.command_id = 31337;
@@ -147,7 +163,7 @@ inline protocol::ParamSet SampleParamSet() {
 // One sample of every message in the catalog, in catalog order.
 inline std::vector<protocol::Message> SampleMessages() {
   return {SampleHeartbeat(), SampleLinkStats(),  SampleTelemetry(), SampleLaserScan(5),
-          SampleCommand(),   SampleCommandAck(), SampleEvent(),     SampleParamGet(),
+          SampleLocalizationStatus(), SampleCommand(),   SampleCommandAck(), SampleEvent(),     SampleParamGet(),
           SampleParamList(), SampleParamSet()};
 }
 
