@@ -27,3 +27,9 @@ endif()
 add_executable(kestrel-twin-bench bench/twin_lockstep_bench.cc bench/camera_render_bench.cc)
 target_compile_definitions(kestrel-twin-bench PRIVATE KESTREL_SOURCE_DIR_DEFAULT="${PROJECT_SOURCE_DIR}")
 target_link_libraries(kestrel-twin-bench PRIVATE kestrel_agent_core kestrel_testing benchmark::benchmark benchmark::benchmark_main)
+
+# kestrel-slam-bench: the planar SLAM's cost per scan of the twin's laser in the boiler, for 10, 30
+# and 100 particles and both proposals, JSON with --benchmark_format=json. Not part of the test run.
+add_executable(kestrel-slam-bench bench/slam_bench.cc)
+target_compile_definitions(kestrel-slam-bench PRIVATE KESTREL_SOURCE_DIR_DEFAULT="${PROJECT_SOURCE_DIR}")
+target_link_libraries(kestrel-slam-bench PRIVATE kestrel_slam kestrel_agent_sim kestrel_testing benchmark::benchmark benchmark::benchmark_main)

@@ -16,7 +16,7 @@ TEST(LocalizationTest, TheShippedConfigLoadsAndABadKeyIsAnError) {
   LocalizationOptions o;
   EXPECT_EQ(LoadLocalizationOptions(testing::SourcePath("resources/config/localization.yaml"), &o),
             "");
-  EXPECT_EQ(o.slam.particles, 30);
+  EXPECT_EQ(o.slam.particles, 10);
   LocalizationOptions bad;
   const std::string e =
       LoadLocalizationOptions(testing::WriteTempFile("localization:\n  particles: 3\n"), &bad);

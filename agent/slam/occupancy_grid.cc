@@ -60,28 +60,42 @@ double OccupancyGrid::InterpolatedProbability(const Eigen::Vector2d& p_world,
 double OccupancyGrid::SurfaceLikelihood(const Eigen::Vector2d& p_world, double sigma_m,
                                         Eigen::Vector2d* gradient) const {
   const Eigen::Vector2i c = CellOf(p_world);
-  const double inv_2s2 = 1.0 / (2 * sigma_m * sigma_m);
-  double best = 0;
-  Eigen::Vector2d best_offset = Eigen::Vector2d::Zero();
+  const float inv_2s2 = static_cast<float>(1.0 / (2 * sigma_m * sigma_m));
+  const float res = static_cast<float>(options_.resolution_m);
+  float best = 0, best_dx = 0, best_dy = 0;
+  // Most 3 × 3 blocks lie inside one tile: look it up once.
+  const int ctx = FloorDiv(c.x()), cty = FloorDiv(c.y());
+  const int lx = c.x() - ctx * kTileCells, ly = c.y() - cty * kTileCells;
+  const bool inside = lx > 0 && ly > 0 && lx < kTileCells - 1 && ly < kTileCells - 1;
+  const Tile* const centre_tile = TileAt(ctx, cty);
+  if (inside && !centre_tile) {
+    if (gradient) gradient->setZero();
+    return 0;
+  }
   for (int y = c.y() - 1; y <= c.y() + 1; ++y) {
-    const int ty = FloorDiv(y);
+    const int ty = inside ? cty : FloorDiv(y);
     for (int x = c.x() - 1; x <= c.x() + 1; ++x) {
-      const int tx = FloorDiv(x);
-      const Tile* t = TileAt(tx, ty);
+      const int tx = inside ? ctx : FloorDiv(x);
+      const Tile* t = inside ? centre_tile : TileAt(tx, ty);
       if (!t) continue;
       const int i = (y - ty * kTileCells) * kTileCells + (x - tx * kTileCells);
       const float evidence = 2.f * t->probability[i] - 1.f;
-      if (evidence <= 0.f || t->hits[i] == 0) continue;
-      const Eigen::Vector2d mean = CenterOf({x, y}) + Eigen::Vector2d(t->hit_dx[i], t->hit_dy[i]);
-      const Eigen::Vector2d d = p_world - mean;
-      const double v = evidence * std::exp(-d.squaredNorm() * inv_2s2);
+      // exp(−d²/2σ²) ≤ 1: a cell whose evidence is no more than the best cannot win.
+      if (evidence <= best || t->hits[i] == 0) continue;
+      // Relative to p's cell corner, in float: the cells are near, so nothing is lost.
+      const float dx =
+          static_cast<float>(p_world.x() - x * options_.resolution_m) - (0.5f * res + t->hit_dx[i]);
+      const float dy =
+          static_cast<float>(p_world.y() - y * options_.resolution_m) - (0.5f * res + t->hit_dy[i]);
+      const float v = evidence * std::exp(-(dx * dx + dy * dy) * inv_2s2);
       if (v > best) {
         best = v;
-        best_offset = d;
+        best_dx = dx;
+        best_dy = dy;
       }
     }
   }
-  if (gradient) *gradient = -best * best_offset * (2 * inv_2s2);
+  if (gradient) *gradient = Eigen::Vector2d(best_dx, best_dy) * (-best * 2 * inv_2s2);
   return best;
 }
 

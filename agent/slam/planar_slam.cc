@@ -153,6 +153,12 @@ PlanarSlam::~PlanarSlam() = default;
 const std::vector<WallLandmark>& PlanarSlam::walls() const { return particles_[best_].walls; }
 const OccupancyGrid& PlanarSlam::grid() const { return particles_[best_].grid; }
 
+size_t PlanarSlam::grid_unshared_bytes() const {
+  size_t bytes = 0;
+  for (const Particle& p : particles_) bytes += p.grid.unshared_bytes();
+  return bytes;
+}
+
 namespace {
 
 // The beams with a return as points in the body frame, at most one per spacing along the scan.
@@ -183,6 +189,7 @@ int PlanarSlam::UpdateParticle(Particle* k, const std::vector<LineFeature>& line
   Eigen::Matrix3d cov = predicted_cov;
   double log_weight = 0;
   *match_score = 0;
+  bool scan_matched = false;
 
   // GMapping's improved proposal: the scan matched against this particle's own grid.
   if (options_.proposal == Proposal::kScanMatch && k->inserted && !points_body.empty()) {
@@ -191,10 +198,8 @@ int PlanarSlam::UpdateParticle(Particle* k, const std::vector<LineFeature>& line
         matcher_.Refine(k->grid, points_body, start, predicted, predicted_cov.inverse());
     *match_score = m.score;
     // A young map explains little; the match still beats the bare prediction when it scores higher.
-    double predicted_log_likelihood = 0;
-    const double predicted_score =
-        matcher_.Score(k->grid, points_body, predicted, &predicted_log_likelihood);
-    if (m.converged || m.score > predicted_score) {
+    if (m.converged || m.score > matcher_.Score(k->grid, points_body, predicted, nullptr)) {
+      scan_matched = m.converged;
       mean = m.world_T_body;
       cov = m.covariance;
       // The proposal's normalizer, as GMapping's weight: likelihood at the mode times the prior
@@ -240,6 +245,12 @@ int PlanarSlam::UpdateParticle(Particle* k, const std::vector<LineFeature>& line
   }
   int associated = 0;
   for (size_t i = 0; i < lines.size(); ++i) {
+    // After a trusted scan match the lines only map walls: the scan already holds their evidence
+    // (counting it twice collapses the weights), and a wrong association would drag a good pose.
+    if (scan_matched) {
+      associated += association[i] >= 0;
+      continue;
+    }
     if (association[i] < 0) {
       log_weight += -0.5 * gate2;  // the paper's p0 for a line that starts a landmark
       continue;
@@ -429,12 +440,28 @@ SlamUpdate PlanarSlam::Update(const drivers::RangeScan& scan, const MotionPrior&
   if (options_.proposal == Proposal::kScanMatch && particles_[best_].inserted) {
     const Particle& b = particles_[best_];
     const Eigen::Matrix3d c = RotateCovariance(prior.covariance, b.pose.yaw_rad);
-    const double window_m = 3 * std::sqrt(std::max(c(0, 0), c(1, 1)));
-    const double window_rad = 3 * std::sqrt(c(2, 2));
+    const double window_m =
+        std::min(options_.matcher.max_search_m, 3 * std::sqrt(std::max(c(0, 0), c(1, 1))));
+    const double window_rad = std::min(options_.matcher.max_search_rad, 3 * std::sqrt(c(2, 2)));
     if (window_m > options_.matcher.refine_only_below_m ||
         window_rad > options_.matcher.refine_only_below_rad) {
       const Pose2D predicted = b.pose * prior.delta;
-      const ScanMatch m = matcher_.Search(b.grid, points, predicted, window_m, window_rad);
+      ScanMatch m = matcher_.Search(b.grid, points, predicted, window_m, window_rad, &c);
+      // A match on the window's edge, or none, says the motion left the prior's window (a clock
+      // that lies, a push): search the widest window before believing the prior.
+      const Eigen::Vector3d d = Difference(m.world_T_body, predicted);
+      const bool on_edge = std::max(std::abs(d.x()), std::abs(d.y())) > 0.9 * window_m ||
+                           std::abs(d.z()) > 0.9 * window_rad;
+      if ((!m.converged || on_edge) && (window_m < options_.matcher.max_search_m ||
+                                        window_rad < options_.matcher.max_search_rad)) {
+        const double st = options_.matcher.max_search_m / 3,
+                     sr = options_.matcher.max_search_rad / 3;
+        const Eigen::Matrix3d wide_c = Eigen::Vector3d(st * st, st * st, sr * sr).asDiagonal();
+        const ScanMatch wide =
+            matcher_.Search(b.grid, points, predicted, options_.matcher.max_search_m,
+                            options_.matcher.max_search_rad, &wide_c);
+        if (wide.converged && (!m.converged || wide.score > m.score)) m = wide;
+      }
       if (m.converged) {
         correction = predicted.Inverse() * m.world_T_body;
         use_correction = true;

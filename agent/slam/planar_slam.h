@@ -105,6 +105,9 @@ class PlanarSlam {
   const OccupancyGrid& grid() const;
   const PlanarSlamOptions& options() const { return options_; }
   int scans() const { return scans_; }
+  // The bytes of grid tiles each particle holds alone, summed over the particles (memory
+  // accounting: tiles shared after resampling are not counted).
+  size_t grid_unshared_bytes() const;
 
  private:
   struct Particle;

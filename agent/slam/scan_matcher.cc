@@ -7,7 +7,6 @@
 #include <limits>
 
 namespace kestrel::agent::slam {
-double g_debug_bnb = 0;  // DEBUG
 namespace {
 
 using geometry::NormalizeAngle;
@@ -19,7 +18,8 @@ using geometry::Pose2D;
 class EvidencePyramid {
  public:
   EvidencePyramid(const OccupancyGrid& grid, const Eigen::Vector2i& min_cell,
-                  const Eigen::Vector2i& max_cell, int levels, double blur_cells)
+                  const Eigen::Vector2i& max_cell, int levels, double blur_cells,
+                  float free_penalty)
       : origin_(min_cell),
         width_(max_cell.x() - min_cell.x()),
         height_(max_cell.y() - min_cell.y()) {
@@ -33,11 +33,13 @@ class EvidencePyramid {
     for (int d = 1; d <= reach; ++d)
       kernel[d] = static_cast<float>(std::exp(-0.5 * d * d / (blur_cells * blur_cells)));
     // Only evidence of a surface counts: unknown and free space score nothing.
-    std::vector<float> evidence(n);
+    std::vector<float> evidence(n), evidence_free(free_penalty > 0 ? n : 0);
     for (int y = 0; y < height_; ++y) {
       for (int x = 0; x < width_; ++x) {
         const float p = grid.CellProbability(origin_.x() + x, origin_.y() + y);
-        evidence[static_cast<size_t>(y) * width_ + x] = std::max(0.f, 2.f * p - 1.f);
+        const size_t i = static_cast<size_t>(y) * width_ + x;
+        evidence[i] = std::max(0.f, 2.f * p - 1.f);
+        if (free_penalty > 0) evidence_free[i] = std::max(0.f, 1.f - 2.f * p);
       }
     }
     // A Gaussian factors into rows and columns, and so does the largest weighted neighbour.
@@ -73,6 +75,12 @@ class EvidencePyramid {
             o = std::max(o, w);
           }
         }
+      }
+    }
+    // A point in space the map saw through is evidence against the pose.
+    if (free_penalty > 0) {
+      for (size_t i = 0; i < n; ++i) {
+        if (base[i] <= 0.f && evidence_free[i] > 0.f) base[i] = -free_penalty * evidence_free[i];
       }
     }
     std::vector<float> row_max(n);
@@ -131,8 +139,11 @@ double ScanMatcher::Score(const OccupancyGrid& grid,
     return 0;
   }
   double sum = 0, sum_r2 = 0;
+  const double c = std::cos(world_T_body.yaw_rad), s = std::sin(world_T_body.yaw_rad);
+  const Eigen::Vector2d& t = world_T_body.translation;
   for (const Eigen::Vector2d& p : points_body) {
-    const double m = grid.SurfaceLikelihood(world_T_body * p, options_.field_sigma_m, nullptr);
+    const Eigen::Vector2d w(c * p.x() - s * p.y() + t.x(), s * p.x() + c * p.y() + t.y());
+    const double m = grid.SurfaceLikelihood(w, options_.field_sigma_m, nullptr);
     sum += m;
     sum_r2 += (1 - m) * (1 - m);
   }
@@ -166,7 +177,8 @@ ScanMatch ScanMatcher::Refine(const OccupancyGrid& grid,
     }
     const double c = std::cos(pose.yaw_rad), s = std::sin(pose.yaw_rad);
     for (const Eigen::Vector2d& p : points_body) {
-      const Eigen::Vector2d w = pose * p;
+      const Eigen::Vector2d w(c * p.x() - s * p.y() + pose.translation.x(),
+                              s * p.x() + c * p.y() + pose.translation.y());
       Eigen::Vector2d g;
       const double m = grid.SurfaceLikelihood(w, options_.field_sigma_m, h ? &g : nullptr);
       sum_r2 += (1 - m) * (1 - m);
@@ -207,10 +219,14 @@ ScanMatch ScanMatcher::Refine(const OccupancyGrid& grid,
     Pose2D next = pose;
     next.translation += step.head<2>();
     next.yaw_rad = NormalizeAngle(pose.yaw_rad + step.z());
-    const double next_cost = evaluate(next, nullptr, nullptr);
+    Eigen::Matrix3d next_h;
+    Eigen::Vector3d next_b;
+    const double next_cost = evaluate(next, &next_h, &next_b);
     if (next_cost < cost) {
       pose = next;
-      cost = evaluate(pose, &h, &b);
+      cost = next_cost;
+      h = next_h;
+      b = next_b;
       lambda = std::max(1e-6, lambda * 0.3);
       if (step.head<2>().norm() < options_.converged_step_m &&
           std::abs(step.z()) < options_.converged_step_rad)
@@ -233,6 +249,13 @@ ScanMatch ScanMatcher::Refine(const OccupancyGrid& grid,
 ScanMatch ScanMatcher::Search(const OccupancyGrid& grid,
                               const std::vector<Eigen::Vector2d>& points_body,
                               const Pose2D& initial, double window_m, double window_rad) const {
+  return Search(grid, points_body, initial, window_m, window_rad, nullptr);
+}
+
+ScanMatch ScanMatcher::Search(const OccupancyGrid& grid,
+                              const std::vector<Eigen::Vector2d>& points_body,
+                              const Pose2D& initial, double window_m, double window_rad,
+                              const Eigen::Matrix3d* prior_covariance) const {
   ScanMatch none;
   none.world_T_body = initial;
   Eigen::Vector2i map_min, map_max;
@@ -282,13 +305,45 @@ ScanMatch ScanMatcher::Search(const OccupancyGrid& grid,
   const Eigen::Vector2i region_max =
       (scan_max + Eigen::Vector2i::Constant(window_cells + top_span)).cwiseMin(map_max + margin);
   if ((region_max.array() <= region_min.array()).any()) return none;
-  const EvidencePyramid pyramid(grid, region_min, region_max, levels, blur_cells);
+  const EvidencePyramid pyramid(grid, region_min, region_max, levels, blur_cells,
+                                static_cast<float>(options_.search_free_penalty));
   const float inv_n = 1.0f / static_cast<float>(points_body.size());
+  // The prior's cost in score units, a lower bound over the square of 2^level cells at (dx, dy)
+  // (the nearest offset to the window's centre, the translation information's smaller
+  // eigenvalue): the bound stays an upper bound of the finer candidates' scores.
+  Eigen::Matrix2d info_t = Eigen::Matrix2d::Zero();
+  double info_r = 0, info_t_min = 0;
+  const double prior_weight = prior_covariance ? options_.search_prior_weight : 0;
+  if (prior_weight > 0) {
+    const Eigen::Matrix3d info = prior_covariance->inverse();
+    if (info.allFinite()) {
+      info_t = info.topLeftCorner<2, 2>();
+      info_r = info(2, 2);
+      info_t_min = std::max(
+          0.0, Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(info_t, Eigen::EigenvaluesOnly)
+                   .eigenvalues()
+                   .minCoeff());
+    }
+  }
+  auto penalty = [&](int level, int rotation, int dx, int dy) -> float {
+    if (prior_weight <= 0) return 0.f;
+    const double yaw = (rotation - n_rot) * step_rad;
+    double q = info_r * yaw * yaw;
+    if (level == 0) {
+      const Eigen::Vector2d t = Eigen::Vector2d(dx, dy) * res;
+      q += t.dot(info_t * t);
+    } else {
+      const int last = (1 << level) - 1;
+      const double nx = std::clamp(0, dx, dx + last) * res, ny = std::clamp(0, dy, dy + last) * res;
+      q += info_t_min * (nx * nx + ny * ny);
+    }
+    return static_cast<float>(prior_weight * 0.5 * q);
+  };
   auto score = [&](int level, int rotation, int dx, int dy) {
     float sum = 0;
     for (const Eigen::Vector2i& c : rotated[rotation])
       sum += pyramid.At(level, c.x() + dx, c.y() + dy);
-    return sum * inv_n;
+    return sum * inv_n - penalty(level, rotation, dx, dy);
   };
 
   // Branch and bound: best first at each level, pruning squares whose bound is below the best.
@@ -339,7 +394,6 @@ ScanMatch ScanMatcher::Search(const OccupancyGrid& grid,
     }
   }
   if (!found) return none;
-  g_debug_bnb = best.score;  // DEBUG
   Pose2D coarse = initial;
   coarse.yaw_rad = NormalizeAngle(initial.yaw_rad + (best.rotation - n_rot) * step_rad);
   coarse.translation += Eigen::Vector2d(best.dx, best.dy) * res;

@@ -19,7 +19,12 @@ struct ScanMatcherOptions {
   // The search scores a point by the nearest surface evidence weighted by a Gaussian of this
   // sigma: a scan seldom hits the very cells an earlier one did (beams between the map's beams,
   // the pose lattice half a cell off), and a bare cell lookup then misses the right pose.
-  double search_sigma_m = 0.05;
+  double search_sigma_m = 0.075;
+  // A point in free space scores −this × (1 − 2p): a corridor's walls fit a scan shifted along it,
+  // but the shifted scan's far wall then lies in space the map saw through.
+  double search_free_penalty = 1.0;
+  // The weight of the motion prior in the search's score (see Search with a prior covariance).
+  double search_prior_weight = 0.05;
   // Skip the correlative search when the prior's 3σ is within this (small, IMU-predicted motion).
   double refine_only_below_m = 0.05;
   double refine_only_below_rad = 0.05;
@@ -58,6 +63,12 @@ class ScanMatcher {
   // refines it. Returns initial with converged = false when nothing in the window fits.
   ScanMatch Search(const OccupancyGrid& grid, const std::vector<Eigen::Vector2d>& points_body,
                    const geometry::Pose2D& initial, double window_m, double window_rad) const;
+  // As above, with initial the mean of a prior of this covariance (world frame, (x, y, yaw)) whose
+  // cost (search_prior_weight per unit of ½ Mahalanobis²) is taken off each candidate's score:
+  // it decides between poses the scan cannot tell apart, as along a featureless corridor.
+  ScanMatch Search(const OccupancyGrid& grid, const std::vector<Eigen::Vector2d>& points_body,
+                   const geometry::Pose2D& initial, double window_m, double window_rad,
+                   const Eigen::Matrix3d* prior_covariance) const;
   // Refines initial by Gauss-Newton on the interpolated grid, pulled toward prior_mean with the
   // information matrix prior_information (zero: no prior), which keeps a corridor's free direction
   // from running away.

@@ -83,6 +83,21 @@ TEST(ScanMatcherTest, RefineConvergesFromAFewCentimetres) {
   EXPECT_LT(m.covariance(0, 0), 1e-3);
 }
 
+TEST(ScanMatcherTest, RefineNeverEndsWorseThanItStarts) {
+  // From a few sigmas off the walls a bare Gauss-Newton step on the narrow likelihood field
+  // overshoots; the refinement keeps only steps that lower the cost.
+  std::mt19937_64 rng(6);
+  const OccupancyGrid grid = MapFrom(P(0, 0, 0), &rng);
+  const Pose2D truth = P(0.3, -0.2, 0.1);
+  const auto pts = Points(testing::Scan(World(), truth, testing::ScanGeometry(), 0.01, &rng));
+  const ScanMatcher matcher{ScanMatcherOptions()};
+  for (const Pose2D& start : {P(0.38, -0.2, 0.1), P(0.3, -0.12, 0.12), P(0.25, -0.27, 0.08)}) {
+    const double before = matcher.Score(grid, pts, start, nullptr);
+    const ScanMatch m = matcher.Refine(grid, pts, start, start, Eigen::Matrix3d::Zero());
+    EXPECT_GE(m.score, before);
+  }
+}
+
 TEST(ScanMatcherTest, AScanOfSomewhereElseIsNotTrusted) {
   std::mt19937_64 rng(5);
   const OccupancyGrid grid = MapFrom(P(0, 0, 0), &rng);

@@ -13,7 +13,7 @@ localization:
   cloud_voxel_m: 0.10
   cloud_max_points: 200000
   slam:
-    particles: 3
+    particles: 10                     # 30 costs 14 ms a scan on this machine (kestrel-slam-bench); 10 stays under 5 ms
     proposal: scan_match
     lines:
       split_distance_m: 0.08            # above the 30 mm tube ripple

@@ -47,6 +47,9 @@ options:
                           intel.gfs.log: 976052857.34)
   --use-odometry          the motion prior from the log's odom_x odom_y odom_theta (in corrected
                           logs such as *.gfs.log those are SLAM output: the score then means nothing)
+  --motion-model M        without odometry: the prior's mean, still (no motion; default) or
+                          constant-velocity (the SLAM's last increment, scaled to the interval;
+                          experimental: on intel.gfs.log it runs away)
   --max-speed-mps V       without odometry: the prior's 3-sigma speed (default 1.0)
   --max-yaw-rate-dps W    without odometry: the prior's 3-sigma yaw rate (default 60)
   --particles N           particle count (default: the config's, else 30)
@@ -93,6 +96,7 @@ struct Args {
   bool use_odometry = false;
   double max_speed_mps = 1.0;
   double max_yaw_rate_dps = 60;
+  bool constant_velocity = false;
   std::optional<int> particles;
   std::optional<Proposal> proposal;
   uint64_t seed = 1;
@@ -146,6 +150,14 @@ int ParseArgs(int argc, char** argv, Args* args, bool* help) {
       problem = number(-1e12, 1e12, &args->time_offset_s);
     } else if (a == "--use-odometry") {
       args->use_odometry = true;
+    } else if (a == "--motion-model") {
+      if (!value()) {
+        problem = "--motion-model needs constant-velocity or still";
+      } else if (v == "constant-velocity" || v == "still") {
+        args->constant_velocity = v == "constant-velocity";
+      } else {
+        problem = "--motion-model must be constant-velocity or still, got '" + v + "'";
+      }
     } else if (a == "--max-speed-mps") {
       problem = number(1e-3, 100, &args->max_speed_mps);
     } else if (a == "--max-yaw-rate-dps") {
@@ -313,6 +325,9 @@ int Run(const Args& args) {
   poses.reserve(scans.size());
   int used = 0, degraded = 0, lost = 0, non_monotonic = 0;
   double ess_sum = 0, match_score_sum = 0;
+  geometry::Pose2D last_increment;
+  double last_dt_s = 1;
+  bool have_increment = false;
   const auto start = std::chrono::steady_clock::now();
   for (size_t i = 0; i < scans.size(); ++i) {
     const CarmenScan& scan = scans[i];
@@ -337,9 +352,23 @@ int Run(const Args& args) {
         const double dt_s =
             std::max(std::abs(scan.timestamp_s - previous.timestamp_s), kMinPriorDt_s);
         prior = UnknownMotion(dt_s, args.max_speed_mps, max_yaw_rate_radps);
+        if (args.constant_velocity && i >= 2 && have_increment) {
+          // The SLAM's own last increment, scaled to this interval (by at most 2× either way, so
+          // that a jittery clock cannot stretch it), as Cartographer extrapolates without
+          // odometry; the spread stays the unknown motion's.
+          const double ratio = std::clamp(dt_s / last_dt_s, 0.5, 2.0);
+          prior.delta.translation = last_increment.translation * ratio;
+          prior.delta.yaw_rad = last_increment.yaw_rad * ratio;
+        }
       }
     }
+    const geometry::Pose2D before = slam.last().world_T_body;
     const SlamUpdate& update = slam.Update(range_scan, prior);
+    if (i > 0) {
+      last_increment = before.Inverse() * update.world_T_body;
+      last_dt_s = std::max(std::abs(scan.timestamp_s - scans[i - 1].timestamp_s), kMinPriorDt_s);
+      have_increment = update.used;
+    }
     if (update.used) {
       ++used;
       ess_sum += update.health.effective_sample_size;
