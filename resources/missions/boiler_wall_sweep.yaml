@@ -1,0 +1,57 @@
+# Localization benchmark flight in the boiler (resources/worlds/boiler.yaml): take off from the
+# platform, climb above the banister, then sweep the y_min wall 1.4 m from it in rows from 6.5 m to
+# 14 m and back down, holding at each end as an inspector would, and land on the platform again.
+# About 5 minutes of sim time. Used by tests/bench/localization_sweep.sh (issue 4's twin figures).
+mission:
+  - {action: take_control}
+  - {action: takeoff, duration_s: 3}
+  - {action: goto, position_m: [3.8, 5.3, 6.5]}
+  - {action: goto, position_m: [3.8, 2.5, 6.5], yaw_deg: -90}
+  - {action: goto, position_m: [1.5, 1.4, 6.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 6.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 8.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 8.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 9.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 9.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 11.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 11.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 12.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 12.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 14.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 14.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 12.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 12.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 11.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 11.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 9.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 9.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 8.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 8.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 6.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 6.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [3.8, 2.5, 6.5], yaw_deg: 90}
+  - {action: goto, position_m: [3.8, 5.3, 6.5], yaw_deg: 90}
+  - {action: goto, position_m: [3.8, 5.3, 5.6]}
+  - {action: land, duration_s: 2}
