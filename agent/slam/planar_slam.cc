@@ -57,8 +57,8 @@ bool ParsePlanarSlamOptions(const YAML::Node& section, config::YamlChecker* chec
   checker->OnlyKeys(
       section, w,
       {"particles", "proposal", "resample_ess_fraction", "insert_distance_m", "insert_angle_deg",
-       "point_spacing_m", "degraded_match_score", "degraded_ess_fraction", "lost_after_scans",
-       "lines", "walls", "grid", "matcher"});
+       "point_spacing_m", "refine_max_points", "degraded_match_score", "degraded_ess_fraction",
+       "lost_after_scans", "lines", "walls", "grid", "matcher"});
   checker->IntegerIn(section, "particles", w, 1, 1000, &o.particles);
   std::string proposal = o.proposal == Proposal::kImu ? "imu" : "scan_match";
   if (checker->Choice(section, "proposal", w, {"imu", "scan_match"}, &proposal))
@@ -69,6 +69,7 @@ bool ParsePlanarSlamOptions(const YAML::Node& section, config::YamlChecker* chec
   if (checker->NumberIn(section, "insert_angle_deg", w, 0, 180, &deg))
     o.insert_angle_rad = deg * M_PI / 180;
   checker->NumberIn(section, "point_spacing_m", w, 0, 1, &o.point_spacing_m);
+  checker->IntegerIn(section, "refine_max_points", w, 10, 100000, &o.refine_max_points);
   checker->NumberIn(section, "degraded_match_score", w, 0, 1, &o.degraded_match_score);
   checker->NumberIn(section, "degraded_ess_fraction", w, 0, 1, &o.degraded_ess_fraction);
   checker->IntegerIn(section, "lost_after_scans", w, 1, 100000, &o.lost_after_scans);
@@ -180,6 +181,7 @@ std::vector<Eigen::Vector2d> ScanPoints(const drivers::RangeScan& scan, double s
 
 int PlanarSlam::UpdateParticle(Particle* k, const std::vector<LineFeature>& lines_seen,
                                const std::vector<Eigen::Vector2d>& points_body,
+                               const std::vector<Eigen::Vector2d>& refine_points,
                                const MotionPrior& prior, const Pose2D* correction,
                                double* match_score) {
   // Prediction: the particle's pose moved by the prior's increment (the paper's ĝ).
@@ -195,10 +197,10 @@ int PlanarSlam::UpdateParticle(Particle* k, const std::vector<LineFeature>& line
   if (options_.proposal == Proposal::kScanMatch && k->inserted && !points_body.empty()) {
     const Pose2D start = correction ? predicted * *correction : predicted;
     const ScanMatch m =
-        matcher_.Refine(k->grid, points_body, start, predicted, predicted_cov.inverse());
+        matcher_.Refine(k->grid, refine_points, start, predicted, predicted_cov.inverse());
     *match_score = m.score;
     // A young map explains little; the match still beats the bare prediction when it scores higher.
-    if (m.converged || m.score > matcher_.Score(k->grid, points_body, predicted, nullptr)) {
+    if (m.converged || m.score > matcher_.Score(k->grid, refine_points, predicted, nullptr)) {
       scan_matched = m.converged;
       mean = m.world_T_body;
       cov = m.covariance;
@@ -392,6 +394,15 @@ SlamUpdate PlanarSlam::Update(const drivers::RangeScan& scan, const MotionPrior&
   SlamUpdate out = last_;
   out.resampled = false;
   const std::vector<Eigen::Vector2d> points = ScanPoints(scan, options_.point_spacing_m);
+  std::vector<Eigen::Vector2d> refine_points;
+  const size_t max_refine = static_cast<size_t>(std::max(1, options_.refine_max_points));
+  if (points.size() <= max_refine) {
+    refine_points = points;
+  } else {
+    refine_points.reserve(max_refine);
+    for (size_t i = 0; i < max_refine; ++i)
+      refine_points.push_back(points[i * points.size() / max_refine]);
+  }
   LineExtractionStats stats;
   const std::vector<LineFeature> lines = ExtractLines(scan, options_.lines, &stats);
   out.lines_extracted = static_cast<int>(lines.size());
@@ -472,7 +483,7 @@ SlamUpdate PlanarSlam::Update(const drivers::RangeScan& scan, const MotionPrior&
   double associated = 0, score_sum = 0;
   std::vector<double> scores(particles_.size());
   for (size_t i = 0; i < particles_.size(); ++i) {
-    associated += UpdateParticle(&particles_[i], lines, points, prior,
+    associated += UpdateParticle(&particles_[i], lines, points, refine_points, prior,
                                  use_correction ? &correction : nullptr, &scores[i]);
     score_sum += scores[i];
   }

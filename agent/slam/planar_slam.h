@@ -57,6 +57,9 @@ struct PlanarSlamOptions {
   double insert_angle_rad = 0.087;
   // Beams used for matching and the grid: at most one point per this distance along the scan.
   double point_spacing_m = 0.05;
+  // Each particle's refinement uses at most this many of them, evenly spread over the scan (the
+  // likelihood already counts a scan as a few dozen independent samples; the cost is per point).
+  int refine_max_points = 250;
   // Health: below these the state is degraded, and lost after lost_after_scans degraded scans.
   double degraded_match_score = 0.35;
   double degraded_ess_fraction = 0.15;
@@ -113,7 +116,8 @@ class PlanarSlam {
   struct Particle;
   // One particle's proposal, sampling, landmark update and weight; returns lines associated.
   int UpdateParticle(Particle* particle, const std::vector<LineFeature>& lines,
-                     const std::vector<Eigen::Vector2d>& points_body, const MotionPrior& prior,
+                     const std::vector<Eigen::Vector2d>& points_body,
+                     const std::vector<Eigen::Vector2d>& refine_points, const MotionPrior& prior,
                      const geometry::Pose2D* correction, double* match_score);
   void Resample();
   void Estimate(SlamUpdate* out) const;
