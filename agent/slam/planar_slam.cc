@@ -69,7 +69,7 @@ bool ParsePlanarSlamOptions(const YAML::Node& section, config::YamlChecker* chec
   if (checker->NumberIn(section, "insert_angle_deg", w, 0, 180, &deg))
     o.insert_angle_rad = deg * M_PI / 180;
   checker->NumberIn(section, "point_spacing_m", w, 0, 1, &o.point_spacing_m);
-  checker->IntegerIn(section, "refine_max_points", w, 10, 100000, &o.refine_max_points);
+  checker->IntegerIn(section, "refine_max_points", w, 0, 100000, &o.refine_max_points);
   checker->NumberIn(section, "degraded_match_score", w, 0, 1, &o.degraded_match_score);
   checker->NumberIn(section, "degraded_ess_fraction", w, 0, 1, &o.degraded_ess_fraction);
   checker->IntegerIn(section, "lost_after_scans", w, 1, 100000, &o.lost_after_scans);
@@ -395,8 +395,8 @@ SlamUpdate PlanarSlam::Update(const drivers::RangeScan& scan, const MotionPrior&
   out.resampled = false;
   const std::vector<Eigen::Vector2d> points = ScanPoints(scan, options_.point_spacing_m);
   std::vector<Eigen::Vector2d> refine_points;
-  const size_t max_refine = static_cast<size_t>(std::max(1, options_.refine_max_points));
-  if (points.size() <= max_refine) {
+  const size_t max_refine = static_cast<size_t>(std::max(0, options_.refine_max_points));
+  if (max_refine == 0 || points.size() <= max_refine) {
     refine_points = points;
   } else {
     refine_points.reserve(max_refine);
