@@ -89,7 +89,7 @@ control::VehicleState Agent::vehicle_state() const {
   s.velocity_mps = truth.velocity_world;
   s.roll_rad = fc.roll_rad;
   s.pitch_rad = fc.pitch_rad;
-  // Heading from the truth too: the board's own yaw drifts, and there is no SLAM yet to correct it.
+  // Heading from the truth too, like the position (see vehicle_state() in agent.h).
   s.yaw_rad = truth.yaw_rad;
   s.yaw_rate_radps = fc.yaw_rate_radps;
   s.battery_v = fc.battery_v;

@@ -83,8 +83,9 @@ class Agent : public link::OperatorHandler {
   // The socket, when serving the link (for the executor to wait on).
   const protocol::UdpSocket* socket() const { return socket_.get(); }
 
-  // What control works from: until the estimators (issue 4) exist, the twin's true position,
-  // velocity and heading with the flight controller's attitude and battery.
+  // What control works from: still the twin's true position, velocity and heading with the flight
+  // controller's attitude and battery. The localization runs beside it (localization()), and its
+  // altitude over the boiler's hopper is not yet good enough to fly on.
   control::VehicleState vehicle_state() const;
   protocol::FlightMode mode() const { return modes_->mode(); }
   const sim::Twin& twin() const { return *twin_; }

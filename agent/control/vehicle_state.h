@@ -1,7 +1,8 @@
 #pragma once
 // The vehicle's state as the agent's control believes it: what the flight modes and the velocity
-// controller work from. In the twin, until the estimators of issue 4 exist, the agent fills it from
-// the twin's truth (position, velocity) and the flight controller's status (attitude, battery).
+// controller work from. In the twin, until control flies on the localization's estimate, the agent
+// fills it from the twin's truth (position, velocity) and the flight controller's status (attitude,
+// battery).
 
 #include <Eigen/Core>
 
