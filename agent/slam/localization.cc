@@ -168,9 +168,7 @@ void Localization::AddScan(const drivers::RangeScan& scan) {
   ++scans_used_;
   const geometry::Pose2D world_T_body = WorldFromMap(u.world_T_body);
   // The particle spread, in the world frame, with floors: after resampling it can be zero.
-  Eigen::Matrix3d r = Eigen::Matrix3d::Identity();
-  r.topLeftCorner<2, 2>() = Eigen::Rotation2Dd(start_.yaw_rad).toRotationMatrix();
-  Eigen::Matrix3d cov = r * u.covariance * r.transpose();
+  Eigen::Matrix3d cov = RotateCovariance(u.covariance, start_.yaw_rad);
   cov(0, 0) += options_.slam_sigma_m * options_.slam_sigma_m;
   cov(1, 1) += options_.slam_sigma_m * options_.slam_sigma_m;
   cov(2, 2) += options_.slam_sigma_rad * options_.slam_sigma_rad;

@@ -17,13 +17,6 @@ using geometry::Pose2D;
 
 constexpr double kLogTwoPi = 1.8378770664093453;
 
-// The covariance of a body-frame increment expressed in the world frame of a particle at yaw.
-Eigen::Matrix3d RotateCovariance(const Eigen::Matrix3d& c, double yaw) {
-  Eigen::Matrix3d r = Eigen::Matrix3d::Identity();
-  r.topLeftCorner<2, 2>() << std::cos(yaw), -std::sin(yaw), std::sin(yaw), std::cos(yaw);
-  return r * c * r.transpose();
-}
-
 Eigen::Vector3d Difference(const Pose2D& a, const Pose2D& b) {  // a − b
   return Eigen::Vector3d(a.translation.x() - b.translation.x(),
                          a.translation.y() - b.translation.y(),
@@ -37,6 +30,12 @@ double LogGaussian(const Eigen::Vector3d& d, const Eigen::Matrix3d& cov) {
 }
 
 }  // namespace
+
+Eigen::Matrix3d RotateCovariance(const Eigen::Matrix3d& c, double yaw) {
+  Eigen::Matrix3d r = Eigen::Matrix3d::Identity();
+  r.topLeftCorner<2, 2>() << std::cos(yaw), -std::sin(yaw), std::sin(yaw), std::cos(yaw);
+  return r * c * r.transpose();
+}
 
 const char* LocalizationStateName(LocalizationState state) {
   switch (state) {

@@ -40,6 +40,10 @@ enum class Proposal : uint8_t {
   kScanMatch,  // GMapping's improved proposal: each particle's scan matched against its own grid
 };
 
+// A covariance of (x, y, yaw) expressed in a frame rotated by yaw (a body-frame increment's in the
+// world frame of a pose with that heading).
+Eigen::Matrix3d RotateCovariance(const Eigen::Matrix3d& covariance, double yaw_rad);
+
 enum class LocalizationState : uint8_t { kOk, kDegraded, kLost };
 const char* LocalizationStateName(LocalizationState state);
 

@@ -11,12 +11,7 @@ namespace {
 
 using geometry::Pose2D;
 
-Pose2D P(double x, double y, double yaw) {
-  Pose2D p;
-  p.translation = Eigen::Vector2d(x, y);
-  p.yaw_rad = yaw;
-  return p;
-}
+Pose2D P(double x, double y, double yaw) { return testing::Pose(x, y, yaw); }
 
 std::vector<geometry::Segment2D> World() {
   std::vector<geometry::Segment2D> w = testing::Room(-3, -2, 7, 5);

@@ -11,12 +11,7 @@ namespace {
 
 using geometry::Pose2D;
 
-Pose2D P(double x, double y, double yaw) {
-  Pose2D p;
-  p.translation = Eigen::Vector2d(x, y);
-  p.yaw_rad = yaw;
-  return p;
-}
+Pose2D P(double x, double y, double yaw) { return testing::Pose(x, y, yaw); }
 
 // An L-shaped room with a pillar: no symmetry a matcher could confuse.
 std::vector<geometry::Segment2D> World() {

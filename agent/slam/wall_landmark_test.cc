@@ -5,17 +5,14 @@
 #include <cmath>
 #include <random>
 
+#include "agent/slam/testing/synthetic_scan.h"
+
 namespace kestrel::agent::slam {
 namespace {
 
 using geometry::Pose2D;
 
-Pose2D P(double x, double y, double yaw) {
-  Pose2D p;
-  p.translation = Eigen::Vector2d(x, y);
-  p.yaw_rad = yaw;
-  return p;
-}
+Pose2D P(double x, double y, double yaw) { return testing::Pose(x, y, yaw); }
 
 WallLandmark Wall(double r, double alpha, int v) {
   WallLandmark w;

@@ -11,6 +11,14 @@
 
 namespace kestrel::agent::slam::testing {
 
+// A planar pose from x, y and yaw.
+inline geometry::Pose2D Pose(double x_m, double y_m, double yaw_rad) {
+  geometry::Pose2D p;
+  p.translation = Eigen::Vector2d(x_m, y_m);
+  p.yaw_rad = yaw_rad;
+  return p;
+}
+
 struct ScanGeometry {
   int beams = 361;
   double angle_min_rad = -M_PI / 2;
