@@ -28,6 +28,14 @@ std::unique_ptr<Agent> Agent::Create(const AgentSetup& setup, ParamStore params,
     }
     a->twin_->SetTruthLog(a->truth_log_.get());
   }
+  if (!setup.estimate_log_path.empty()) {
+    a->estimate_log_ = std::make_unique<EstimateLog>(setup.estimate_log_path);
+    if (!a->estimate_log_->ok()) {
+      *error = a->estimate_log_->error();
+      return nullptr;
+    }
+    a->estimate_log_period_ = Seconds(1.0 / twin_config.truth_log_rate_hz);  // rows side by side
+  }
   slam::LocalizationOptions lo;
   *error = slam::LoadLocalizationOptions(setup.localization_config_path, &lo);
   if (!error->empty()) return nullptr;
@@ -147,6 +155,10 @@ void Agent::Tick(Time now) {
     run_error_ = truth_log_->error();
     setup_.log(run_error_);
   }
+  if (estimate_log_ && !estimate_log_->ok() && run_error_.empty()) {
+    run_error_ = estimate_log_->error();
+    setup_.log(run_error_);
+  }
   const control::VehicleState state = vehicle_state();
   if (mission_) RunMission(state, now);
   const control::Setpoint sp = modes_->Update(state, now);
@@ -207,6 +219,10 @@ void Agent::ReadSensors(Time now) {
 
 void Agent::CompareWithTruth(Time now) {
   const slam::PoseEstimate e = localization_->Estimate(now);
+  if (estimate_log_ && now >= next_estimate_row_) {
+    estimate_log_->Write(e, localization_->altitude().levels().size());
+    next_estimate_row_ = now + estimate_log_period_;
+  }
   if (!e.valid) return;
   const sim::BodyState& truth = twin_->truth();
   const double planar =

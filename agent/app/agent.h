@@ -7,6 +7,7 @@
 #include <optional>
 #include <string>
 
+#include "agent/app/estimate_log.h"
 #include "agent/app/mission_executor.h"
 #include "agent/app/parameters.h"
 #include "agent/control/mode_manager.h"
@@ -24,7 +25,8 @@ struct AgentSetup {
       std::string(KESTREL_RESOURCE_DIR) + "/config/twin.yaml";  // the devices
   std::string localization_config_path =
       std::string(KESTREL_RESOURCE_DIR) + "/config/localization.yaml";
-  std::string truth_log_path;  // where the twin writes its ground truth; empty: nowhere
+  std::string truth_log_path;     // where the twin writes its ground truth; empty: nowhere
+  std::string estimate_log_path;  // where the localization's estimate goes; empty: nowhere
   std::optional<mission::Mission> mission;  // flown without an OCU when set
   bool camera = false;  // serve the twin's camera through Aravis ("Fake_1") for a camera pipeline
   uint64_t seed = 1;
@@ -120,6 +122,9 @@ class Agent : public link::OperatorHandler {
   ParamStore params_;
   std::unique_ptr<sim::Twin> twin_;
   std::unique_ptr<sim::TruthLog> truth_log_;
+  std::unique_ptr<EstimateLog> estimate_log_;
+  Duration estimate_log_period_{};
+  Time next_estimate_row_{};
   std::unique_ptr<slam::Localization> localization_;
   // Sums for LocalizationFigures.
   double sum_planar2_ = 0, sum_yaw2_ = 0, sum_alt2_ = 0;

@@ -29,6 +29,7 @@ options:
   --sim WORLD        world file, or a name from resources/worlds (boiler, multifloor, room)
   --config FILE      agent config (default: the shipped resources/config/agent.yaml)
   --twin FILE        the twin's device list (default: the shipped resources/config/twin.yaml)
+  --localization FILE  the localization's options (default: resources/config/localization.yaml)
   --mission FILE     fly this mission (docs/missions.md) without an OCU
   --camera           serve the twin's inspection camera through Aravis (device Fake_1)
   --key FILE         link key file (needed unless --headless)
@@ -63,7 +64,8 @@ int Usage(const std::string& problem) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string world, config, twin_path, mission_path, key_path, report_path, bind = "0.0.0.0";
+  std::string world, config, twin_path, localization_path, mission_path, key_path, report_path,
+      bind = "0.0.0.0";
   std::optional<long> port;
   bool headless = false;
   bool camera = false;
@@ -98,6 +100,8 @@ int main(int argc, char** argv) {
         if (!value(&config)) return Usage("--config needs a FILE");
       } else if (a == "--twin") {
         if (!value(&twin_path)) return Usage("--twin needs a FILE");
+      } else if (a == "--localization") {
+        if (!value(&localization_path)) return Usage("--localization needs a FILE");
       } else if (a == "--mission") {
         if (!value(&mission_path)) return Usage("--mission needs a FILE");
       } else if (a == "--key") {
@@ -153,7 +157,11 @@ int main(int argc, char** argv) {
   setup.world_path = ResolveWorld(world);
   setup.twin_config_path =
       twin_path.empty() ? std::string(KESTREL_RESOURCE_DIR) + "/config/twin.yaml" : twin_path;
-  if (!report_path.empty()) setup.truth_log_path = TruthLogPathFor(report_path);
+  if (!localization_path.empty()) setup.localization_config_path = localization_path;
+  if (!report_path.empty()) {
+    setup.truth_log_path = ReportSidecarPath(report_path, ".truth.csv");
+    setup.estimate_log_path = ReportSidecarPath(report_path, ".estimate.csv");
+  }
   if (!mission_path.empty()) {
     std::string problem;
     setup.mission = mission::LoadMissionFile(mission_path, &problem);
@@ -201,7 +209,8 @@ int main(int argc, char** argv) {
   }
   if (!report_path.empty()) {
     std::ofstream out(report_path);
-    out << RunReportJson(*agent, setup.world_path, seed, setup.truth_log_path);
+    out << RunReportJson(*agent, setup.world_path, seed, setup.truth_log_path,
+                         setup.estimate_log_path);
     if (!out) {
       std::cerr << "kestrel-agent: cannot write report " << report_path << "\n";
       return 1;

@@ -1,11 +1,12 @@
 #include "agent/app/run_report.h"
 
+#include <cmath>
 #include <nlohmann/json.hpp>
 
 namespace kestrel::agent::app {
 
 std::string RunReportJson(const Agent& agent, const std::string& world_path, uint64_t seed,
-                          const std::string& truth_log_path) {
+                          const std::string& truth_log_path, const std::string& estimate_log_path) {
   const RunFigures f = agent.figures();
   nlohmann::json j;
   j["world"] = world_path;
@@ -24,6 +25,7 @@ std::string RunReportJson(const Agent& agent, const std::string& world_path, uin
   j["min_obstacle_distance_m"] = f.min_obstacle_distance_m;
   j["path_length_m"] = f.path_length_m;
   j["truth_log"] = truth_log_path;
+  j["estimate_log"] = estimate_log_path;
   j["sensors"] = {{"laser_scans", f.scans},
                   {"imu_samples", f.imu_samples},
                   {"range_readings", f.range_readings},
@@ -45,6 +47,25 @@ std::string RunReportJson(const Agent& agent, const std::string& world_path, uin
                        {"cloud_dropped", l.cloud_dropped},
                        {"levels", l.levels},
                        {"walls", l.walls}};
+  // The levels map as it ends (a multi-floor flight must end with its floors), and what became
+  // of every range reading.
+  nlohmann::json levels = nlohmann::json::array();
+  for (const slam::Level& level : agent.localization().altitude().levels()) {
+    levels.push_back({{"id", level.id},
+                      {"kind", level.kind == slam::LevelKind::kGround ? "ground" : "ceiling"},
+                      {"elevation_m", level.elevation_m},
+                      {"stddev_m", std::sqrt(level.variance_m2)},
+                      {"min_xy_m", {level.min_xy_m.x(), level.min_xy_m.y()}},
+                      {"max_xy_m", {level.max_xy_m.x(), level.max_xy_m.y()}},
+                      {"observations", level.observations},
+                      {"sloped", level.sloped}});
+  }
+  j["localization"]["levels_map"] = levels;
+  const slam::RangeReadingCounts& rc = agent.localization().range_counts();
+  j["localization"]["range_readings"] = {{"used", rc.used},
+                                         {"no_surface", rc.no_surface},
+                                         {"sloped", rc.sloped},
+                                         {"rejected", rc.rejected}};
   j["telemetry_messages"] = f.telemetry_messages;
   const control::VehicleState s = agent.vehicle_state();
   j["final_position_m"] = {s.position_m.x(), s.position_m.y(), s.position_m.z()};
@@ -68,12 +89,11 @@ std::string RunReportJson(const Agent& agent, const std::string& world_path, uin
   return j.dump(2) + "\n";
 }
 
-std::string TruthLogPathFor(const std::string& report_path) {
+std::string ReportSidecarPath(const std::string& report_path, const std::string& suffix) {
   const std::string ext = ".json";
   const bool has_ext = report_path.size() > ext.size() &&
                        report_path.compare(report_path.size() - ext.size(), ext.size(), ext) == 0;
-  return (has_ext ? report_path.substr(0, report_path.size() - ext.size()) : report_path) +
-         ".truth.csv";
+  return (has_ext ? report_path.substr(0, report_path.size() - ext.size()) : report_path) + suffix;
 }
 
 }  // namespace kestrel::agent::app

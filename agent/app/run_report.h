@@ -7,12 +7,13 @@
 
 namespace kestrel::agent::app {
 
-// Returns the report of the agent's run as JSON text; truth_log_path names the ground truth beside
-// it.
+// Returns the report of the agent's run as JSON text; truth_log_path and estimate_log_path name
+// the ground truth and the localization's estimate beside it.
 std::string RunReportJson(const Agent& agent, const std::string& world_path, uint64_t seed,
-                          const std::string& truth_log_path = "");
+                          const std::string& truth_log_path = "",
+                          const std::string& estimate_log_path = "");
 
-// The truth log's path for a report path: FILE.json → FILE.truth.csv.
-std::string TruthLogPathFor(const std::string& report_path);
+// A file beside a report: FILE.json → FILE + suffix (".truth.csv", ".estimate.csv").
+std::string ReportSidecarPath(const std::string& report_path, const std::string& suffix);
 
 }  // namespace kestrel::agent::app

@@ -17,6 +17,7 @@ struct RangeReading {
   float range_min_m = 0;
   float range_max_m = 0;
   float segment_width_rad = 0;      // angular width of one segment (a sonar: its whole beam)
+  float segment_height_rad = 0;     // along the body's x axis (a sonar's round beam: 0)
   std::vector<float> ranges_m;      // segments side by side across the body's y axis
 };
 

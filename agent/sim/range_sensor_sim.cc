@@ -154,6 +154,7 @@ RangeSensorSim::RangeSensorSim(const RangeSensorOptions& options, drivers::Range
 
   int segments = 1;
   float segment_width = 0;
+  float segment_height = 0;
   if (options_.model == RangeSensorModel::kSonar) {
     const double half = options_.cone_half_angle_rad;
     const int rings = options_.cone_rings;
@@ -189,12 +190,14 @@ RangeSensorSim::RangeSensorSim(const RangeSensorOptions& options, drivers::Range
     columns_per_segment_ = na;
     column_stride_ = na > 1 ? na - 1 : 1;
     segment_width = static_cast<float>(w);
+    segment_height = static_cast<float>(h);
   }
   column_nearest_m_.assign(rays_body_.size() / rows_, 0.0);
   reading_.direction = direction_;
   reading_.range_min_m = static_cast<float>(options_.range_min_m);
   reading_.range_max_m = static_cast<float>(options_.range_max_m);
   reading_.segment_width_rad = segment_width;
+  reading_.segment_height_rad = segment_height;
   reading_.ranges_m.assign(segments, kNoReturn);
   truth_m_.assign(segments, kNoReturn);
 }

@@ -1,5 +1,6 @@
 #include "agent/slam/altitude_estimator.h"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 
@@ -9,17 +10,24 @@ bool ParseAltitudeEstimatorOptions(const YAML::Node& section, config::YamlChecke
                                    AltitudeEstimatorOptions* out) {
   AltitudeEstimatorOptions o = *out;
   const std::string w = "altitude_estimator";
-  checker->OnlyKeys(section, w,
-                    {"accel_noise_mps2_per_sqrt_hz", "range_noise_m", "level_search_radius_m",
-                     "level_match_gate_m", "level_match_mahalanobis", "level_merge_threshold_m",
-                     "max_range_delay_s", "initial_altitude_stddev_m",
-                     "initial_vertical_speed_stddev_mps", "initial_ground_stddev_m"});
+  checker->OnlyKeys(
+      section, w,
+      {"accel_noise_mps2_per_sqrt_hz", "range_noise_m", "level_search_radius_m",
+       "level_match_gate_m", "level_match_mahalanobis", "level_verify_spread_m",
+       "level_max_slope_deg", "level_unverified_slope_deg", "level_unverified_stddev_m",
+       "level_merge_threshold_m", "max_range_delay_s", "initial_altitude_stddev_m",
+       "initial_vertical_speed_stddev_mps", "initial_ground_stddev_m"});
   checker->NumberIn(section, "accel_noise_mps2_per_sqrt_hz", w, 1e-6, 10,
                     &o.accel_noise_mps2_per_sqrt_hz);
   checker->NumberIn(section, "range_noise_m", w, 1e-4, 1, &o.range_noise_m);
   checker->NumberIn(section, "level_search_radius_m", w, 0, 100, &o.level_search_radius_m);
   checker->NumberIn(section, "level_match_gate_m", w, 1e-3, 10, &o.level_match_gate_m);
   checker->NumberIn(section, "level_match_mahalanobis", w, 0.5, 100, &o.level_match_mahalanobis);
+  checker->NumberIn(section, "level_verify_spread_m", w, 0.001, 100, &o.level_verify_spread_m);
+  checker->NumberIn(section, "level_max_slope_deg", w, 0.1, 89, &o.level_max_slope_deg);
+  checker->NumberIn(section, "level_unverified_slope_deg", w, 0.1, 89,
+                    &o.level_unverified_slope_deg);
+  checker->NumberIn(section, "level_unverified_stddev_m", w, 0, 10, &o.level_unverified_stddev_m);
   checker->NumberIn(section, "level_merge_threshold_m", w, 0, 10, &o.level_merge_threshold_m);
   checker->NumberIn(section, "max_range_delay_s", w, 0, 1, &o.max_range_delay_s);
   checker->NumberIn(section, "initial_altitude_stddev_m", w, 1e-6, 100,
@@ -69,6 +77,8 @@ const char* RangeUpdateStatusName(RangeUpdateStatus status) {
   switch (status) {
     case RangeUpdateStatus::kMatched:
       return "matched";
+    case RangeUpdateStatus::kMatchedSloped:
+      return "matched a level seen to slope";
     case RangeUpdateStatus::kNewLevel:
       return "new level";
     case RangeUpdateStatus::kNotInitialized:
@@ -83,34 +93,6 @@ const char* RangeUpdateStatusName(RangeUpdateStatus status) {
       return "innovation outside the Mahalanobis gate";
   }
   return "?";
-}
-
-std::optional<double> VerticalRange(const drivers::RangeReading& reading, double roll_rad,
-                                    double pitch_rad) {
-  if (!std::isfinite(roll_rad) || !std::isfinite(pitch_rad)) return std::nullopt;
-  const size_t n = reading.ranges_m.size();
-  const double width = std::isfinite(reading.segment_width_rad) ? reading.segment_width_rad : 0;
-  // A down ray tilted by phi toward +y leans phi + roll from the nadir; an up ray phi - roll from
-  // the zenith; pitch tilts both about y.
-  const double roll_sign = reading.direction == drivers::RangeDirection::kDown ? 1 : -1;
-  std::vector<double> vertical;
-  vertical.reserve(n);
-  for (size_t i = 0; i < n; ++i) {
-    const double r = reading.ranges_m[i];
-    if (!std::isfinite(r) || r <= 0 || r < reading.range_min_m) continue;
-    if (reading.range_max_m > 0 && r > reading.range_max_m) continue;
-    const double phi = (static_cast<double>(i) - 0.5 * static_cast<double>(n - 1)) * width;
-    const double c = std::cos(phi + roll_sign * roll_rad) * std::cos(pitch_rad);
-    if (c <= 0) continue;
-    vertical.push_back(r * c);
-  }
-  if (vertical.empty()) return std::nullopt;
-  const size_t m = vertical.size() / 2;
-  std::nth_element(vertical.begin(), vertical.begin() + m, vertical.end());
-  if (vertical.size() % 2 == 1) return vertical[m];
-  const double upper = vertical[m];
-  const double lower = *std::max_element(vertical.begin(), vertical.begin() + m);
-  return 0.5 * (lower + upper);
 }
 
 AltitudeEstimator::AltitudeEstimator(const AltitudeEstimatorOptions& options) : options_(options) {}
@@ -131,8 +113,9 @@ bool AltitudeEstimator::Initialize(double z0_m, double vz0_mps, double ground_el
   levels_.clear();
   next_level_id_ = 0;
   initialized_ = true;
-  AddLevel(LevelKind::kGround, ground_elevation_m,
-           options_.initial_ground_stddev_m * options_.initial_ground_stddev_m, xy_world_m);
+  NewLevel(LevelKind::kGround, ground_elevation_m,
+           options_.initial_ground_stddev_m * options_.initial_ground_stddev_m, xy_world_m,
+           /*surveyed=*/true);
   return true;
 }
 
@@ -159,17 +142,70 @@ bool AltitudeEstimator::Predict(double az_world_mps2, Time now) {
 }
 
 RangeUpdateResult AltitudeEstimator::UpdateDown(double vertical_range_m,
-                                                const Eigen::Vector2d& xy_world_m, Time now) {
-  return Update(LevelKind::kGround, vertical_range_m, xy_world_m, now);
+                                                const Eigen::Vector2d& xy_world_m, Time now,
+                                                double range_stddev_m,
+                                                const std::vector<SurfacePoint>& footprint) {
+  return Update(LevelKind::kGround, vertical_range_m, xy_world_m, now, range_stddev_m, footprint);
 }
 
 RangeUpdateResult AltitudeEstimator::UpdateUp(double vertical_range_m,
-                                              const Eigen::Vector2d& xy_world_m, Time now) {
-  return Update(LevelKind::kCeiling, vertical_range_m, xy_world_m, now);
+                                              const Eigen::Vector2d& xy_world_m, Time now,
+                                              double range_stddev_m,
+                                              const std::vector<SurfacePoint>& footprint) {
+  return Update(LevelKind::kCeiling, vertical_range_m, xy_world_m, now, range_stddev_m, footprint);
+}
+
+void AltitudeEstimator::Observe(Level* l, double z, double sign, const Eigen::Vector2d& xy,
+                                double range_m, const std::vector<SurfacePoint>& footprint) const {
+  if (footprint.empty()) {
+    l->moments.Add(xy, z + sign * range_m);
+  } else {
+    for (const SurfacePoint& p : footprint)
+      l->moments.Add(xy + p.offset_xy_m, z + sign * p.vertical_m);
+  }
+  JudgeFlatness(l);
+}
+
+void AltitudeEstimator::JudgeFlatness(Level* l) const {
+  if (l->surveyed) return;
+  const PlaneGradient fit = l->moments.Fit(options_.level_verify_spread_m);
+  l->sloped = fit.gradient.norm() > std::tan(options_.level_max_slope_deg * M_PI / 180);
+}
+
+double AltitudeEstimator::VarianceAt(const Level& l, const Eigen::Vector2d& xy) const {
+  // How far xy lies beyond where the level has been seen, along each principal direction of its
+  // observed points: flat as measured along a direction they spread in, unknown along others.
+  const Eigen::Vector2d beyond = xy - xy.cwiseMax(l.min_xy_m).cwiseMin(l.max_xy_m);
+  const double known = std::tan(options_.level_max_slope_deg * M_PI / 180);
+  const double unknown = std::tan(options_.level_unverified_slope_deg * M_PI / 180);
+  Eigen::Vector2d mean;
+  Eigen::Matrix2d cov;
+  if (l.surveyed || !l.moments.Spread(&mean, &cov)) {
+    const double slope = l.surveyed ? known : unknown;
+    return l.variance_m2 + slope * slope * beyond.squaredNorm();
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(cov);
+  double extra = 0;
+  bool flat_both_ways = true;
+  for (int i = 0; i < 2; ++i) {
+    const double spread = std::sqrt(std::max(0.0, eig.eigenvalues()(i)));
+    const bool verified = spread >= options_.level_verify_spread_m;
+    flat_both_ways = flat_both_ways && verified;
+    const double slope = verified ? known : unknown;
+    const double d = eig.eigenvectors().col(i).dot(beyond);
+    extra += slope * slope * d * d;
+  }
+  // Seen along one line only, it may be a slope's contour that a few centimetres aside lies
+  // elsewhere: it must not outweigh a level known flat both ways.
+  if (!flat_both_ways)
+    extra += options_.level_unverified_stddev_m * options_.level_unverified_stddev_m;
+  return l.variance_m2 + extra;
 }
 
 RangeUpdateResult AltitudeEstimator::Update(LevelKind kind, double range_m,
-                                            const Eigen::Vector2d& xy, Time now) {
+                                            const Eigen::Vector2d& xy, Time now,
+                                            double range_stddev_m,
+                                            const std::vector<SurfacePoint>& footprint) {
   RangeUpdateResult result;
   if (!initialized_) return result;
   if (!std::isfinite(range_m) || !xy.allFinite()) {
@@ -191,34 +227,45 @@ RangeUpdateResult AltitudeEstimator::Update(LevelKind kind, double range_m,
   // for a reading taken now).
   const Eigen::RowVector2d d(1, -delay_s);
   const double sign = kind == LevelKind::kGround ? -1 : 1;
-  const double range_var = options_.range_noise_m * options_.range_noise_m;
+  const double range_sd =
+      std::isfinite(range_stddev_m) && range_stddev_m > 0 ? range_stddev_m : options_.range_noise_m;
+  const double range_var = range_sd * range_sd;
   const double z_hat = d * x_;
   const double h_hat = z_hat + sign * range_m;  // ground: z - z_down; ceiling: z + z_up
   result.predicted_level_elevation_m = h_hat;
 
+  // C: the close levels at that elevation, each with its variance here; sloped ones correct
+  // nothing.
   std::vector<int> matched;
-  std::vector<ElevationEstimate> candidates;
+  std::vector<ElevationEstimate> levels;
   for (int i = 0; i < static_cast<int>(levels_.size()); ++i) {
     const Level& l = levels_[i];
     if (l.kind != kind || l.DistanceTo(xy) > options_.level_search_radius_m) continue;
     if (std::abs(h_hat - l.elevation_m) > options_.level_match_gate_m) continue;
     matched.push_back(i);
-    candidates.push_back({l.elevation_m, l.variance_m2});
+    if (!l.sloped) levels.push_back({l.elevation_m, VarianceAt(l, xy)});
   }
 
   if (matched.empty()) {
     // A new level; the altitude is left alone, which is what keeps it from jumping at a table
     // or a platform edge.
     result.status = RangeUpdateStatus::kNewLevel;
-    result.new_level_id = AddLevel(kind, h_hat, d * sigma_ * d.transpose() + range_var, xy);
+    result.new_level_id =
+        NewLevel(kind, h_hat, d * sigma_ * d.transpose() + range_var, xy, /*surveyed=*/false);
+    if (Level* l = levels_.empty() ? nullptr : &levels_.back(); l && l->id == result.new_level_id)
+      Observe(l, z_hat, sign, xy, range_m, footprint);
   } else {
-    const std::optional<ElevationEstimate> merged = MergeLevels(candidates);
+    for (const int i : matched) result.matched_level_ids.push_back(levels_[i].id);
+    if (levels.empty()) {
+      result.status = RangeUpdateStatus::kMatchedSloped;
+      return result;
+    }
+    const std::optional<ElevationEstimate> merged = MergeLevels(levels);
     // Q = sigma_range^2 + sigma_level^2; z = mu_ground + z_down (ceiling: mu_ceiling - z_up).
     const double s = d * sigma_ * d.transpose() + range_var + merged->variance_m2;
     const double innovation = (merged->mean_m - sign * range_m) - z_hat;
     result.innovation_m = innovation;
     result.mahalanobis = std::abs(innovation) / std::sqrt(s);
-    for (const int i : matched) result.matched_level_ids.push_back(levels_[i].id);
     if (result.mahalanobis > options_.level_match_mahalanobis) {
       result.status = RangeUpdateStatus::kOutsideMahalanobis;
       return result;
@@ -233,7 +280,8 @@ RangeUpdateResult AltitudeEstimator::Update(LevelKind kind, double range_m,
     sigma_ = 0.5 * (sigma_ + sigma_.transpose());
 
     // Each matched level gets its own 1-D Kalman update from the corrected altitude.
-    const double h = d * x_ + sign * range_m;
+    const double z = d * x_;
+    const double h = z + sign * range_m;
     const double h_var = d * sigma_ * d.transpose() + range_var;
     for (const int i : matched) {
       Level& l = levels_[i];
@@ -243,6 +291,7 @@ RangeUpdateResult AltitudeEstimator::Update(LevelKind kind, double range_m,
       l.min_xy_m = l.min_xy_m.cwiseMin(xy);
       l.max_xy_m = l.max_xy_m.cwiseMax(xy);
       ++l.observations;
+      Observe(&l, z, sign, xy, range_m, footprint);
     }
   }
   result.levels_merged = MergeCloseLevels(kind, xy);
@@ -282,6 +331,9 @@ int AltitudeEstimator::MergeCloseLevels(LevelKind kind, const Eigen::Vector2d& x
     a.min_xy_m = a.min_xy_m.cwiseMin(b.min_xy_m);
     a.max_xy_m = a.max_xy_m.cwiseMax(b.max_xy_m);
     a.observations += b.observations;
+    a.surveyed = a.surveyed || b.surveyed;
+    a.moments.Merge(b.moments);
+    JudgeFlatness(&a);
     levels_.erase(levels_.begin() + best_j);
     ++merged_count;
   }
@@ -289,6 +341,11 @@ int AltitudeEstimator::MergeCloseLevels(LevelKind kind, const Eigen::Vector2d& x
 
 int AltitudeEstimator::AddLevel(LevelKind kind, double elevation_m, double variance_m2,
                                 const Eigen::Vector2d& xy_world_m) {
+  return NewLevel(kind, elevation_m, variance_m2, xy_world_m, /*surveyed=*/true);
+}
+
+int AltitudeEstimator::NewLevel(LevelKind kind, double elevation_m, double variance_m2,
+                                const Eigen::Vector2d& xy_world_m, bool surveyed) {
   if (!std::isfinite(elevation_m) || !std::isfinite(variance_m2) || !(variance_m2 > 0) ||
       !xy_world_m.allFinite()) {
     return -1;
@@ -301,6 +358,7 @@ int AltitudeEstimator::AddLevel(LevelKind kind, double elevation_m, double varia
   l.min_xy_m = xy_world_m;
   l.max_xy_m = xy_world_m;
   l.observations = 1;
+  l.surveyed = surveyed;
   levels_.push_back(l);
   return l.id;
 }

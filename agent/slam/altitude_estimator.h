@@ -6,10 +6,11 @@
 #include <yaml-cpp/yaml.h>
 
 #include <Eigen/Core>
+#include <cmath>
 #include <optional>
 #include <vector>
 
-#include "agent/drivers/range_sensor.h"
+#include "agent/slam/range_surface.h"
 #include "shared/config/yaml_checker.h"
 #include "shared/time/time.h"
 
@@ -20,7 +21,7 @@ struct AltitudeEstimatorOptions {
   // (accelerometer noise, vibration and bias left after calibration), so R = q [dt^3/3 dt^2/2;
   // dt^2/2 dt] with q its square: the paper's R with its three terms tied to one parameter.
   double accel_noise_mps2_per_sqrt_hz = 0.03;
-  // Standard deviation of one vertical range (MaxBotix EZ4: ~2.5 cm).
+  // Standard deviation of one vertical range when the caller gives none (MaxBotix EZ4: ~2.5 cm).
   double range_noise_m = 0.025;
   // A level takes part in matching and merging when the vehicle is within this distance of the
   // box where it has been observed.
@@ -31,6 +32,17 @@ struct AltitudeEstimatorOptions {
   // A reading within level_match_gate_m whose innovation exceeds this many standard deviations is
   // rejected as an outlier (neither a match nor a new level).
   double level_match_mahalanobis = 4.0;
+  // A level is flat where it has been seen; away from there it may slope. Along a direction in
+  // which its observed points spread at least level_verify_spread_m (a standard deviation), it
+  // is known flat to level_max_slope_deg; along the others (the contour of a slope seen along
+  // one line looks flat) it may slope up to level_unverified_slope_deg. Its elevation's variance
+  // at a reading grows with that slope times the reading's distance beyond the observed spread.
+  // A level seen steeper than level_max_slope_deg is no level and corrects nothing.
+  double level_verify_spread_m = 0.15;
+  double level_max_slope_deg = 6;
+  double level_unverified_slope_deg = 60;
+  // And until it is known flat both ways, its elevation is this much less certain.
+  double level_unverified_stddev_m = 0.05;
   // delta_2: close levels of one kind whose elevations differ by less than this merge.
   double level_merge_threshold_m = 0.05;
   // A range reading at most this much older than the state is applied with its delay taken into
@@ -71,6 +83,11 @@ struct Level {
   Eigen::Vector2d min_xy_m = Eigen::Vector2d::Zero();  // observed extent, world frame
   Eigen::Vector2d max_xy_m = Eigen::Vector2d::Zero();
   int observations = 0;
+  // Surveyed: given, like the ground the vehicle starts on, and flat. Sloped: its observations
+  // (whose elevations moments holds) lie on a slope; then it is no level and corrects nothing.
+  bool surveyed = false;
+  bool sloped = false;
+  PlaneMoments moments;
 
   // Returns (x_l, y_l), the centre of the observed extent.
   Eigen::Vector2d centre_xy_m() const { return 0.5 * (min_xy_m + max_xy_m); }
@@ -80,6 +97,7 @@ struct Level {
 
 enum class RangeUpdateStatus : uint8_t {
   kMatched,             // matched known level(s): altitude and those levels updated
+  kMatchedSloped,       // matched only level(s) seen to slope: nothing changes
   kNewLevel,            // no known level at that elevation: a new level, altitude untouched
   kNotInitialized,      // Initialize() has not succeeded
   kNonFinite,           // the range, position or time is not finite (NaN: no return)
@@ -107,17 +125,10 @@ struct RangeUpdateResult {
 
   // Returns whether the reading changed the estimate or the map.
   bool accepted() const {
-    return status == RangeUpdateStatus::kMatched || status == RangeUpdateStatus::kNewLevel;
+    return status == RangeUpdateStatus::kMatched || status == RangeUpdateStatus::kMatchedSloped ||
+           status == RangeUpdateStatus::kNewLevel;
   }
 };
-
-// Returns the vertical distance a range reading measures given the body's roll and pitch: for a
-// sonar range * cos(roll) * cos(pitch); for a Leddar the median over the valid segments, each
-// tilted across the body y axis by its angle ((i - (n-1)/2) * segment_width_rad, positive toward
-// +y); nothing when no segment is valid (NaN, outside [range_min_m, range_max_m], or not
-// pointing toward its side).
-std::optional<double> VerticalRange(const drivers::RangeReading& reading, double roll_rad,
-                                    double pitch_rad);
 
 // The altitude SLAM of the paper's "Altitude estimation" section (after Gronska et al., with an
 // upward sensor): a Kalman filter on (z, v_z) driven by the world vertical acceleration, corrected
@@ -141,14 +152,21 @@ class AltitudeEstimator {
   // changes when not initialized, the input is not finite or now is earlier than the state.
   bool Predict(double az_world_mps2, Time now);
 
-  // Fuses a vertical distance to the ground below, taken at xy_world_m at time now.
-  RangeUpdateResult UpdateDown(double vertical_range_m, const Eigen::Vector2d& xy_world_m,
-                               Time now);
-  // Fuses a vertical distance to the ceiling above, taken at xy_world_m at time now.
-  RangeUpdateResult UpdateUp(double vertical_range_m, const Eigen::Vector2d& xy_world_m, Time now);
+  // Fuses a vertical distance to the ground below, taken at xy_world_m at time now, with the
+  // standard deviation range_stddev_m (NaN: range_noise_m). footprint: the points the reading
+  // saw on that surface (offsets from xy_world_m, vertical distances on the scale of
+  // vertical_range_m), which tell whether a level is flat; empty: the one point below.
+  RangeUpdateResult UpdateDown(double vertical_range_m, const Eigen::Vector2d& xy_world_m, Time now,
+                               double range_stddev_m = NAN,
+                               const std::vector<SurfacePoint>& footprint = {});
+  // Fuses a vertical distance to the ceiling above, the same way.
+  RangeUpdateResult UpdateUp(double vertical_range_m, const Eigen::Vector2d& xy_world_m, Time now,
+                             double range_stddev_m = NAN,
+                             const std::vector<SurfacePoint>& footprint = {});
 
   // Adds a known level (a surveyed floor, say) of kind at elevation_m with variance_m2 observed at
-  // xy_world_m, and returns its id; -1 when an input is not finite or the variance not positive.
+  // xy_world_m, flat, and returns its id; -1 when an input is not finite or the
+  // variance not positive.
   int AddLevel(LevelKind kind, double elevation_m, double variance_m2,
                const Eigen::Vector2d& xy_world_m);
 
@@ -169,7 +187,17 @@ class AltitudeEstimator {
 
  private:
   RangeUpdateResult Update(LevelKind kind, double vertical_range_m,
-                           const Eigen::Vector2d& xy_world_m, Time now);
+                           const Eigen::Vector2d& xy_world_m, Time now, double range_stddev_m,
+                           const std::vector<SurfacePoint>& footprint);
+  int NewLevel(LevelKind kind, double elevation_m, double variance_m2,
+               const Eigen::Vector2d& xy_world_m, bool surveyed);
+  // The variance of level's elevation at xy (see level_verify_spread_m).
+  double VarianceAt(const Level& level, const Eigen::Vector2d& xy) const;
+  // Adds the reading's points at altitude z to the level's moments and judges it again.
+  void Observe(Level* level, double z, double sign, const Eigen::Vector2d& xy, double range_m,
+               const std::vector<SurfacePoint>& footprint) const;
+  // Marks the level sloped when its observations lie on a plane steeper than level_max_slope_deg.
+  void JudgeFlatness(Level* level) const;
   void Propagate(Time now);
   int MergeCloseLevels(LevelKind kind, const Eigen::Vector2d& xy_world_m);
 

@@ -35,7 +35,8 @@ struct Flight {
   std::vector<Smooth> z_steps;
   double sine_amplitude_m = 0;
   double sine_period_s = 1;
-  std::vector<Smooth> x_steps;  // x(t) = sum of steps; y = 0
+  std::vector<Smooth> x_steps;  // x(t) = sum of steps
+  std::vector<Smooth> y_steps;  // y(t) likewise
   std::function<double(const Eigen::Vector2d&)> ground_m;
   std::function<double(const Eigen::Vector2d&)> ceiling_m;  // NaN: nothing above
   double duration_s = 0;
@@ -54,9 +55,10 @@ struct Flight {
     return v;
   }
   Eigen::Vector2d Xy(double t) const {
-    double x = 0;
+    double x = 0, y = 0;
     for (const auto& s : x_steps) x += s.Value(t) - s.a;
-    return Eigen::Vector2d(x, 0);
+    for (const auto& s : y_steps) y += s.Value(t) - s.a;
+    return Eigen::Vector2d(x, y);
   }
 };
 
@@ -227,7 +229,10 @@ TEST(AltitudeEstimatorTest, CeilingAloneKeepsTheAltitude) {
   f.z_steps = {{0, 4, 0.25, 1.2}};
   f.sine_amplitude_m = 0.4;
   f.sine_period_s = 10;
-  f.x_steps = {{5, 40, 0, 2}};
+  // Across the room both ways, which shows the ceiling flat (seen along one line only, it could
+  // be the contour of a slope and would count for less).
+  f.x_steps = {{5, 25, 0, 2}};
+  f.y_steps = {{6, 12, 0, 1}, {25, 40, 0, -1.5}};
   f.ground_m = Flat;
   f.ceiling_m = [](const Eigen::Vector2d&) { return 2.5; };
   f.duration_s = 60;
@@ -238,9 +243,11 @@ TEST(AltitudeEstimatorTest, CeilingAloneKeepsTheAltitude) {
   const FlightLog log = Fly(f, &est, 14);
   for (const auto& r : log.down) EXPECT_EQ(r.status, RangeUpdateStatus::kNonFinite);
   EXPECT_EQ(log.up.front().status, RangeUpdateStatus::kNewLevel);
-  EXPECT_LT(MaxAbsError(log, 0), 0.05);
+  // Until the flight has shown the ceiling flat both ways (by 10 s), it counts for less, and the
+  // level learns some of the bias's pull then (measured: 3 cm at 15 s, 5.7 cm at worst).
+  EXPECT_LT(MaxAbsError(log, 0), 0.065);
   ASSERT_EQ(LevelsOf(est, LevelKind::kCeiling).size(), 1u);
-  EXPECT_NEAR(LevelsOf(est, LevelKind::kCeiling)[0]->elevation_m, 2.5, 0.03);
+  EXPECT_NEAR(LevelsOf(est, LevelKind::kCeiling)[0]->elevation_m, 2.5, 0.04);
 }
 
 TEST(AltitudeEstimatorTest, DelayedReadingsAreFusedAtTheirTime) {
@@ -385,59 +392,6 @@ TEST(MergeLevelsTest, RejectsBadInput) {
   EXPECT_FALSE(MergeLevels({{0, 1e-4}, {0, 0}}).has_value());
   EXPECT_FALSE(MergeLevels({{0, 1e-4}, {NAN, 1e-4}}).has_value());
   EXPECT_FALSE(MergeLevels({{0, -1e-4}}).has_value());
-}
-
-drivers::RangeReading Leddar(drivers::RangeDirection direction, double distance_m, double roll,
-                             double pitch) {
-  drivers::RangeReading r;
-  r.direction = direction;
-  r.range_min_m = 0.05f;
-  r.range_max_m = 50;
-  r.segment_width_rad = static_cast<float>(2.8 * M_PI / 180);
-  const double sign = direction == drivers::RangeDirection::kDown ? 1 : -1;
-  for (int i = 0; i < 16; ++i) {
-    const double phi = (i - 7.5) * r.segment_width_rad;
-    r.ranges_m.push_back(
-        static_cast<float>(distance_m / (std::cos(phi + sign * roll) * std::cos(pitch))));
-  }
-  return r;
-}
-
-TEST(VerticalRangeTest, SonarIsTiltCompensated) {
-  drivers::RangeReading r;
-  r.range_min_m = 0.2f;
-  r.range_max_m = 7.6f;
-  r.segment_width_rad = 0.5f;
-  r.ranges_m = {2.0f};
-  const std::optional<double> v = VerticalRange(r, 0.1, -0.2);
-  ASSERT_TRUE(v.has_value());
-  EXPECT_NEAR(*v, 2.0 * std::cos(0.1) * std::cos(0.2), 1e-6);
-  r.ranges_m = {NAN};
-  EXPECT_FALSE(VerticalRange(r, 0, 0).has_value());
-  r.ranges_m = {9.0f};  // beyond range_max_m
-  EXPECT_FALSE(VerticalRange(r, 0, 0).has_value());
-  r.ranges_m = {2.0f};
-  EXPECT_FALSE(VerticalRange(r, NAN, 0).has_value());
-}
-
-TEST(VerticalRangeTest, LeddarSegmentsAccountForTheirAngleAcrossY) {
-  for (const auto dir : {drivers::RangeDirection::kDown, drivers::RangeDirection::kUp}) {
-    for (const double roll : {0.0, 0.15, -0.25}) {
-      drivers::RangeReading r = Leddar(dir, 1.7, roll, 0.1);
-      std::optional<double> v = VerticalRange(r, roll, 0.1);
-      ASSERT_TRUE(v.has_value());
-      EXPECT_NEAR(*v, 1.7, 1e-5) << "roll " << roll;
-      // No return in a few segments and a cable seen by two: the median ignores them.
-      r.ranges_m[0] = r.ranges_m[5] = r.ranges_m[15] = NAN;
-      r.ranges_m[8] = r.ranges_m[9] = 0.4f;
-      v = VerticalRange(r, roll, 0.1);
-      ASSERT_TRUE(v.has_value());
-      EXPECT_NEAR(*v, 1.7, 1e-5);
-    }
-  }
-  drivers::RangeReading none = Leddar(drivers::RangeDirection::kDown, 1, 0, 0);
-  for (auto& x : none.ranges_m) x = NAN;
-  EXPECT_FALSE(VerticalRange(none, 0, 0).has_value());
 }
 
 TEST(AltitudeEstimatorOptionsTest, ParsesAndNamesBadKeys) {

@@ -35,14 +35,15 @@ std::string LoadLocalizationOptions(const std::string& path, LocalizationOptions
   const std::string w = "localization";
   checker.OnlyKeys(
       l, w,
-      {"slam", "velocity_ekf", "altitude_estimator", "prior_sigma_m", "prior_sigma_per_m",
-       "prior_sigma_deg", "prior_sigma_per_rad", "slam_sigma_m", "slam_sigma_deg",
-       "laser_position_body_m", "range_down_offset_m", "range_up_offset_m", "rest_height_m",
-       "bias_window_samples", "cloud_voxel_m", "cloud_max_points"});
+      {"slam", "velocity_ekf", "altitude_estimator", "range_surface", "prior_sigma_m",
+       "prior_sigma_per_m", "prior_sigma_deg", "prior_sigma_per_rad", "slam_sigma_m",
+       "slam_sigma_deg", "laser_position_body_m", "range_down_offset_m", "range_up_offset_m",
+       "rest_height_m", "bias_window_samples", "cloud_voxel_m", "cloud_max_points"});
   if (const YAML::Node s = l["slam"]) ParsePlanarSlamOptions(s, &checker, &o.slam);
   if (const YAML::Node s = l["velocity_ekf"]) ParseVelocityEkfOptions(s, &checker, &o.velocity);
   if (const YAML::Node s = l["altitude_estimator"])
     ParseAltitudeEstimatorOptions(s, &checker, &o.altitude);
+  if (const YAML::Node s = l["range_surface"]) ParseRangeSurfaceOptions(s, &checker, &o.surface);
   checker.NumberIn(l, "prior_sigma_m", w, 0, 10, &o.prior_sigma_m);
   checker.NumberIn(l, "prior_sigma_per_m", w, 0, 10, &o.prior_sigma_per_m);
   double deg = o.prior_sigma_rad * 180 / M_PI;
@@ -65,6 +66,7 @@ std::string LoadLocalizationOptions(const std::string& path, LocalizationOptions
   checker.NumberIn(l, "range_up_offset_m", w, 0, 2, &o.range_up_offset_m);
   checker.NumberIn(l, "rest_height_m", w, 0, 5, &o.rest_height_m);
   checker.NumberIn(l, "bias_window_samples", w, 1, 1e7, &o.bias_window_samples);
+  checker.NumberIn(l, "slope_reference_tau_s", w, 0.1, 1000, &o.slope_reference_tau_s);
   checker.NumberIn(l, "cloud_voxel_m", w, 0.01, 10, &o.cloud_voxel_m);
   checker.IntegerIn(l, "cloud_max_points", w, 1, 10000000, &o.cloud_max_points);
   if (!checker.ok()) return checker.errors();
@@ -78,7 +80,8 @@ Localization::Localization(const LocalizationOptions& options, const Localizatio
       start_(start),
       slam_(options.slam, seed),
       velocity_(options.velocity),
-      altitude_(options.altitude) {}
+      altitude_(options.altitude),
+      level_judge_(options.surface) {}
 
 geometry::Pose2D Localization::WorldFromMap(const geometry::Pose2D& map_T_body) const {
   geometry::Pose2D world_T_map;
@@ -115,27 +118,63 @@ void Localization::AddImu(const drivers::ImuSample& sample, double roll_rad, dou
       vertical_bias_mps2_ += (az - vertical_bias_mps2_) / bias_samples_;
     }
     altitude_.Predict(az - vertical_bias_mps2_, sample.time);
+    // The inertial track the slope is judged against: the accelerometer alone over seconds, held
+    // to the filter's vertical speed only over slope_reference_tau_s, so that a surface the filter
+    // starts to follow still shows its slope.
+    if (have_inertial_) {
+      const double dt = std::max(0.0, ToSeconds(sample.time - inertial_time_));
+      inertial_vz_mps_ +=
+          (az - vertical_bias_mps2_) * dt + (altitude_.vz_mps() - inertial_vz_mps_) *
+                                                std::min(1.0, dt / options_.slope_reference_tau_s);
+      inertial_z_m_ += inertial_vz_mps_ * dt;
+    } else {
+      have_inertial_ = true;
+      inertial_z_m_ = altitude_.z_m();
+      inertial_vz_mps_ = altitude_.vz_mps();
+    }
+    inertial_time_ = sample.time;
   }
 }
 
 void Localization::AddRange(const drivers::RangeReading& reading, double roll_rad,
                             double pitch_rad) {
-  if (!altitude_.initialized()) return;  // before the first IMU sample there is no time base
+  if (!altitude_.initialized()) {  // before the first IMU sample there is no time base
+    ++range_counts_.rejected;
+    return;
+  }
   // A sonar reads its minimum for anything closer (the EZ4: under 20 cm reads 20 cm): such a
   // reading says only "closer than that", so it is not a range.
   drivers::RangeReading usable = reading;
   for (float& r : usable.ranges_m) {
     if (r <= reading.range_min_m + 0.005f) r = std::numeric_limits<float>::quiet_NaN();
   }
-  const std::optional<double> range = VerticalRange(usable, roll_rad, pitch_rad);
-  if (!range) return;  // no return in any segment: nothing to learn
-  const Eigen::Vector2d xy = velocity_.initialized() ? velocity_.pose().translation
-                                                     : Eigen::Vector2d(start_.x_m, start_.y_m);
-  if (reading.direction == drivers::RangeDirection::kDown) {
-    altitude_.UpdateDown(*range + options_.range_down_offset_m, xy, reading.time);
-  } else {
-    altitude_.UpdateUp(*range + options_.range_up_offset_m, xy, reading.time);
+  geometry::Pose2D planar = WorldFromMap(geometry::Pose2D());
+  if (velocity_.initialized()) planar = velocity_.pose();
+  const Eigen::Matrix3d world_R_body =
+      FromEuler(roll_rad, pitch_rad, planar.yaw_rad).toRotationMatrix();
+  const std::optional<SurfaceMeasurement> surface =
+      MeasureSurface(usable, world_R_body, options_.surface);
+  if (!surface) {
+    ++range_counts_.no_surface;  // no return in any segment, or no surface they agree on
+    return;
   }
+  const bool down = reading.direction == drivers::RangeDirection::kDown;
+  const double offset = down ? options_.range_down_offset_m : options_.range_up_offset_m;
+  // The levels map holds flat levels: a sloped surface would drag the altitude along its slope.
+  const SurfaceVerdict verdict = level_judge_.Add(reading.direction, reading.time,
+                                                  planar.translation, inertial_z_m_, *surface);
+  if (verdict != SurfaceVerdict::kLevel) {
+    ++range_counts_.sloped;
+    return;
+  }
+  const double range = surface->vertical_m + offset;
+  std::vector<SurfacePoint> footprint = surface->points;  // on the scale of range
+  for (SurfacePoint& p : footprint) p.vertical_m += offset;
+  const RangeUpdateResult r = down ? altitude_.UpdateDown(range, planar.translation, reading.time,
+                                                          surface->stddev_m, footprint)
+                                   : altitude_.UpdateUp(range, planar.translation, reading.time,
+                                                        surface->stddev_m, footprint);
+  ++(r.accepted() ? range_counts_.used : range_counts_.rejected);
 }
 
 void Localization::AddScan(const drivers::RangeScan& scan) {

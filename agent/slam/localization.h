@@ -17,6 +17,7 @@
 #include "agent/drivers/range_sensor.h"
 #include "agent/slam/altitude_estimator.h"
 #include "agent/slam/planar_slam.h"
+#include "agent/slam/range_surface.h"
 #include "agent/slam/velocity_ekf.h"
 
 namespace kestrel::agent::slam {
@@ -25,6 +26,7 @@ struct LocalizationOptions {
   PlanarSlamOptions slam;
   VelocityEkfOptions velocity;
   AltitudeEstimatorOptions altitude;
+  RangeSurfaceOptions surface;
   // The motion prior of a scan: the velocity estimate and the gyro over the interval, with this
   // spread (a floor plus a fraction of the motion), per axis.
   double prior_sigma_m = 0.01;
@@ -40,6 +42,9 @@ struct LocalizationOptions {
   double range_up_offset_m = 0.10;    // the up sensor this far above
   double rest_height_m = 0.10;        // the body centre above the surface it stands on when landed
   double bias_window_samples = 2000;  // the landed bias is a running mean over at most this many
+  // The surface slope is measured against the accelerometer's track, drawn toward the altitude
+  // filter's vertical speed with this time constant (longer than range_surface.slope_window_s).
+  double slope_reference_tau_s = 3.0;
   // The wall cloud: voxel edge and the most voxels kept.
   double cloud_voxel_m = 0.10;
   int cloud_max_points = 200000;
@@ -60,6 +65,14 @@ struct PoseEstimate {
   double altitude_variance_m2 = 0;
   SlamHealth health;   // the state, and why when it is not ok
   bool valid = false;  // false until the first scan and range reading
+};
+
+// What became of the up and down range readings; each one is counted once.
+struct RangeReadingCounts {
+  uint64_t used = 0;        // matched a level or made a new one
+  uint64_t no_surface = 0;  // no return, or no surface the segments agree on
+  uint64_t sloped = 0;      // the surface is not level (a hopper, a ramp)
+  uint64_t rejected = 0;    // the altitude filter refused it (outlier, too old)
 };
 
 // A start pose: where the map's origin lies in the world (the takeoff point) and the altitude.
@@ -93,6 +106,7 @@ class Localization {
   size_t cloud_points() const { return cloud_.size(); }
   uint64_t cloud_dropped() const { return cloud_dropped_; }
   uint64_t scans_used() const { return scans_used_; }
+  const RangeReadingCounts& range_counts() const { return range_counts_; }
 
  private:
   geometry::Pose2D WorldFromMap(const geometry::Pose2D& map_T_body) const;
@@ -113,6 +127,11 @@ class Localization {
   // state, and 5 mg left in would hold its estimate centimetres behind a climb.
   double vertical_bias_mps2_ = 0;
   double bias_samples_ = 0;
+  bool have_inertial_ = false;
+  Time inertial_time_{};
+  double inertial_z_m_ = 0, inertial_vz_mps_ = 0;
+  LevelJudge level_judge_;
+  RangeReadingCounts range_counts_;
   SlamHealth health_;
   LocalizationState reported_state_ = LocalizationState::kOk;
   bool state_changed_ = false;

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
+#include <vector>
 
 #include "agent/control/velocity_controller.h"
 #include "agent/sim/twin.h"
@@ -29,14 +31,53 @@ TEST(LocalizationTest, TheShippedConfigLoadsAndABadKeyIsAnError) {
 
 struct Errors {
   double planar_rms_m = 0, yaw_rms_rad = 0, altitude_rms_m = 0, planar_max_m = 0;
+  double altitude_max_m = 0;
   int samples = 0;
   size_t cloud = 0;
   int levels = 0;
+  std::vector<double> ceilings_m;
+  uint64_t sloped_readings = 0;
 };
 
+// A velocity setpoint (world) and yaw rate at time t.
+using Setpoint = std::function<void(double t, Eigen::Vector3d* v, double* yaw_rate)>;
+
+// Climb 1.5 m, then along the chamber and back while climbing, turning a little: over the
+// platform all the way.
+void ClimbOverThePlatform(double t, Eigen::Vector3d* v, double* yaw_rate) {
+  *yaw_rate = 0;
+  if (t < 1.0)
+    *v = Eigen::Vector3d::Zero();
+  else if (t < 4.0)
+    *v = Eigen::Vector3d(0, 0, 0.5);
+  else if (t < 10.0)
+    *v = Eigen::Vector3d(0.3, 0.25, 0.2), *yaw_rate = 0.1;
+  else if (t < 16.0)
+    *v = Eigen::Vector3d(-0.3, -0.1, 0.1), *yaw_rate = -0.1;
+  else
+    *v = Eigen::Vector3d::Zero();
+}
+
+// Climb 1.4 m, then off the platform toward the y_min wall and into its corner with x_min: the
+// Leddar below sees the platform's edge and then the hopper's 50° sides, across and along its fan.
+void OffThePlatformOverTheHopper(double t, Eigen::Vector3d* v, double* yaw_rate) {
+  *yaw_rate = 0;
+  if (t < 1.0)
+    *v = Eigen::Vector3d::Zero();
+  else if (t < 3.8)
+    *v = Eigen::Vector3d(0, 0, 0.5);
+  else if (t < 11.8)
+    *v = Eigen::Vector3d(0, -0.4, 0);
+  else if (t < 15.8)
+    *v = Eigen::Vector3d(-0.3, -0.2, 0), *yaw_rate = -0.2;
+  else
+    *v = Eigen::Vector3d::Zero();
+}
+
 // Flies the twin's boiler on truth-driven velocity control (so that the test exercises
-// localization alone) and compares the estimate with the truth.
-Errors FlyBoiler(uint64_t seed, int particles) {
+// localization alone) along setpoint for duration_s and compares the estimate with the truth.
+Errors FlyBoiler(uint64_t seed, int particles, const Setpoint& setpoint = ClimbOverThePlatform,
+                 double duration_s = 20.0) {
   sim::TwinConfig config;
   EXPECT_EQ(sim::LoadTwinConfig(testing::SourcePath("resources/config/twin.yaml"), &config), "");
   std::string error;
@@ -58,24 +99,10 @@ Errors FlyBoiler(uint64_t seed, int particles) {
   Localization loc(options, start, seed);
   control::VelocityController controller{control::VelocityControllerOptions()};
 
-  // Climb 1.5 m, then along the chamber and back while climbing, turning a little.
-  auto setpoint = [](double t, Eigen::Vector3d* v, double* yaw_rate) {
-    *yaw_rate = 0;
-    if (t < 1.0)
-      *v = Eigen::Vector3d::Zero();
-    else if (t < 4.0)
-      *v = Eigen::Vector3d(0, 0, 0.5);
-    else if (t < 10.0)
-      *v = Eigen::Vector3d(0.3, 0.25, 0.2), *yaw_rate = 0.1;
-    else if (t < 16.0)
-      *v = Eigen::Vector3d(-0.3, -0.1, 0.1), *yaw_rate = -0.1;
-    else
-      *v = Eigen::Vector3d::Zero();
-  };
   Errors e;
   const Duration dt = Seconds(0.005);
   double sum_p = 0, sum_y = 0, sum_z = 0;
-  for (Time now = dt; now <= Seconds(20.0); now += dt) {
+  for (Time now = dt; now <= Seconds(duration_s); now += dt) {
     twin->AdvanceTo(now);
     const drivers::FlightControllerStatus fc = twin->flight_controller().Status();
     for (const drivers::ImuSample& s : twin->imu().TakeSamples()) {
@@ -100,6 +127,7 @@ Errors FlyBoiler(uint64_t seed, int particles) {
     sum_y += ey * ey;
     sum_z += ez * ez;
     e.planar_max_m = std::max(e.planar_max_m, ep);
+    e.altitude_max_m = std::max(e.altitude_max_m, std::abs(ez));
     ++e.samples;
   }
   e.planar_rms_m = std::sqrt(sum_p / std::max(1, e.samples));
@@ -107,6 +135,10 @@ Errors FlyBoiler(uint64_t seed, int particles) {
   e.altitude_rms_m = std::sqrt(sum_z / std::max(1, e.samples));
   e.cloud = loc.cloud_points();
   e.levels = static_cast<int>(loc.altitude().levels().size());
+  for (const Level& l : loc.altitude().levels()) {
+    if (l.kind == LevelKind::kCeiling) e.ceilings_m.push_back(l.elevation_m);
+  }
+  e.sloped_readings = loc.range_counts().sloped;
   return e;
 }
 
@@ -118,6 +150,19 @@ TEST(LocalizationTest, TracksTheTruthInTheBoilerWhileClimbingAlongAWall) {
   EXPECT_LT(e.altitude_rms_m, 0.03);
   EXPECT_GT(e.cloud, 1000u);  // the walls, voxelized
   EXPECT_GE(e.levels, 1);
+}
+
+TEST(LocalizationTest, TheHoppersSlopeDoesNotDragTheAltitude) {
+  // Read as a level, the hopper's side would pull the altitude down by a metre over this flight.
+  const Errors e = FlyBoiler(2, 10, OffThePlatformOverTheHopper, 18.0);
+  ASSERT_GT(e.samples, 3000);
+  EXPECT_LT(e.altitude_rms_m, 0.03);
+  EXPECT_LT(e.altitude_max_m, 0.10);
+  EXPECT_LT(e.planar_rms_m, 0.05) << "max " << e.planar_max_m;
+  EXPECT_GT(e.sloped_readings, 100u);  // the slope was seen, and left out
+  // One ceiling, where it is: the flat top of the chamber at 21 m.
+  ASSERT_EQ(e.ceilings_m.size(), 1u);
+  EXPECT_NEAR(e.ceilings_m[0], 21.0, 0.05);
 }
 
 }  // namespace

@@ -5,7 +5,8 @@ add_library(kestrel_slam_lines STATIC slam/line_extraction.cc)
 target_include_directories(kestrel_slam_lines PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(kestrel_slam_lines PUBLIC kestrel_config kestrel_geometry Eigen3::Eigen)
 
-add_library(kestrel_slam_filters STATIC slam/altitude_estimator.cc slam/velocity_ekf.cc)
+add_library(kestrel_slam_filters STATIC slam/altitude_estimator.cc slam/range_surface.cc
+            slam/velocity_ekf.cc)
 target_include_directories(kestrel_slam_filters PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(kestrel_slam_filters PUBLIC kestrel_config Eigen3::Eigen)
 
@@ -32,7 +33,8 @@ target_link_libraries(kestrel-slam-eval PRIVATE kestrel_slam kestrel_slam_eval n
 if(KESTREL_BUILD_TESTS)
   kestrel_test(slam_lines_test SOURCES slam/line_extraction_test.cc
                LIBS kestrel_slam_lines kestrel_sim_world kestrel_sim_sensors kestrel_testing)
-  kestrel_test(slam_filters_test SOURCES slam/altitude_estimator_test.cc slam/velocity_ekf_test.cc
+  kestrel_test(slam_filters_test SOURCES slam/altitude_estimator_test.cc slam/range_surface_test.cc
+               slam/velocity_ekf_test.cc
                LIBS kestrel_slam_filters)
   kestrel_test(slam_test SOURCES slam/wall_landmark_test.cc slam/occupancy_grid_test.cc
                slam/scan_matcher_test.cc slam/planar_slam_test.cc LIBS kestrel_slam yaml-cpp)

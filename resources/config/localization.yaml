@@ -25,4 +25,4 @@ localization:
       max_search_m: 1.5
   velocity_ekf: {}
   altitude_estimator:
-    accel_noise_mps2_per_sqrt_hz: 0.3   # follow the Leddar more than the accelerometer's model
+    accel_noise_mps2_per_sqrt_hz: 0.03  # the IMU is good (50 µg/√Hz); a looser filter follows a hopper's slope
