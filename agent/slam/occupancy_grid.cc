@@ -59,44 +59,56 @@ double OccupancyGrid::InterpolatedProbability(const Eigen::Vector2d& p_world,
 
 double OccupancyGrid::SurfaceLikelihood(const Eigen::Vector2d& p_world, double sigma_m,
                                         Eigen::Vector2d* gradient) const {
-  const Eigen::Vector2i c = CellOf(p_world);
+  const double inv_res = 1.0 / options_.resolution_m;
+  const double gx = std::floor(p_world.x() * inv_res), gy = std::floor(p_world.y() * inv_res);
+  const int cx = static_cast<int>(gx), cy = static_cast<int>(gy);
   const float inv_2s2 = static_cast<float>(1.0 / (2 * sigma_m * sigma_m));
   const float res = static_cast<float>(options_.resolution_m);
-  float best = 0, best_dx = 0, best_dy = 0;
+  // p relative to its cell's corner, in float: the cells are near, so nothing is lost.
+  const float px = static_cast<float>(p_world.x() - gx * options_.resolution_m);
+  const float py = static_cast<float>(p_world.y() - gy * options_.resolution_m);
+  // The largest evidence × exp(−d²/2σ²) is the largest ln(evidence) − d²/2σ²: one exp at the end.
+  float best = kNoSurface, best_dx = 0, best_dy = 0;
+  auto consider = [&](const Tile* t, int i, int ox, int oy) {
+    const float le = t->log_evidence[i];
+    if (le == kNoSurface) return;
+    const float dx = px - (static_cast<float>(ox) + 0.5f) * res - t->hit_dx[i];
+    const float dy = py - (static_cast<float>(oy) + 0.5f) * res - t->hit_dy[i];
+    const float v = le - (dx * dx + dy * dy) * inv_2s2;
+    if (v > best) {
+      best = v;
+      best_dx = dx;
+      best_dy = dy;
+    }
+  };
   // Most 3 × 3 blocks lie inside one tile: look it up once.
-  const int ctx = FloorDiv(c.x()), cty = FloorDiv(c.y());
-  const int lx = c.x() - ctx * kTileCells, ly = c.y() - cty * kTileCells;
-  const bool inside = lx > 0 && ly > 0 && lx < kTileCells - 1 && ly < kTileCells - 1;
-  const Tile* const centre_tile = TileAt(ctx, cty);
-  if (inside && !centre_tile) {
-    if (gradient) gradient->setZero();
-    return 0;
-  }
-  for (int y = c.y() - 1; y <= c.y() + 1; ++y) {
-    const int ty = inside ? cty : FloorDiv(y);
-    for (int x = c.x() - 1; x <= c.x() + 1; ++x) {
-      const int tx = inside ? ctx : FloorDiv(x);
-      const Tile* t = inside ? centre_tile : TileAt(tx, ty);
-      if (!t) continue;
-      const int i = (y - ty * kTileCells) * kTileCells + (x - tx * kTileCells);
-      const float evidence = 2.f * t->probability[i] - 1.f;
-      // exp(−d²/2σ²) ≤ 1: a cell whose evidence is no more than the best cannot win.
-      if (evidence <= best || t->hits[i] == 0) continue;
-      // Relative to p's cell corner, in float: the cells are near, so nothing is lost.
-      const float dx =
-          static_cast<float>(p_world.x() - x * options_.resolution_m) - (0.5f * res + t->hit_dx[i]);
-      const float dy =
-          static_cast<float>(p_world.y() - y * options_.resolution_m) - (0.5f * res + t->hit_dy[i]);
-      const float v = evidence * std::exp(-(dx * dx + dy * dy) * inv_2s2);
-      if (v > best) {
-        best = v;
-        best_dx = dx;
-        best_dy = dy;
+  const int ctx = FloorDiv(cx), cty = FloorDiv(cy);
+  const int lx = cx - ctx * kTileCells, ly = cy - cty * kTileCells;
+  if (lx > 0 && ly > 0 && lx < kTileCells - 1 && ly < kTileCells - 1) {
+    const Tile* const t = TileAt(ctx, cty);
+    if (t) {
+      for (int oy = -1; oy <= 1; ++oy) {
+        const int row = (ly + oy) * kTileCells + lx;
+        for (int ox = -1; ox <= 1; ++ox) consider(t, row + ox, ox, oy);
+      }
+    }
+  } else {
+    for (int oy = -1; oy <= 1; ++oy) {
+      const int y = cy + oy, ty = FloorDiv(y);
+      for (int ox = -1; ox <= 1; ++ox) {
+        const int x = cx + ox, tx = FloorDiv(x);
+        const Tile* t = TileAt(tx, ty);
+        if (t) consider(t, (y - ty * kTileCells) * kTileCells + (x - tx * kTileCells), ox, oy);
       }
     }
   }
-  if (gradient) *gradient = Eigen::Vector2d(best_dx, best_dy) * (-best * 2 * inv_2s2);
-  return best;
+  if (best == kNoSurface) {
+    if (gradient) gradient->setZero();
+    return 0;
+  }
+  const float m = std::exp(best);
+  if (gradient) *gradient = Eigen::Vector2d(best_dx, best_dy) * (-m * 2 * inv_2s2);
+  return m;
 }
 
 void OccupancyGrid::Grow(int tx, int ty) {
@@ -159,6 +171,8 @@ void OccupancyGrid::Add(const Eigen::Vector2i& cell, float delta,
     t->hit_dx[i] += w * (static_cast<float>(offset.x()) - t->hit_dx[i]);
     t->hit_dy[i] += w * (static_cast<float>(offset.y()) - t->hit_dy[i]);
   }
+  const float evidence = 2.f * t->probability[i] - 1.f;
+  t->log_evidence[i] = t->hits[i] > 0 && evidence > 0.f ? std::log(evidence) : kNoSurface;
   if (empty_) {
     min_cell_ = cell;
     max_cell_ = cell + Eigen::Vector2i::Ones();

@@ -73,10 +73,15 @@ class OccupancyGrid {
     float hit_dx[kTileCells * kTileCells] = {};
     float hit_dy[kTileCells * kTileCells] = {};
     uint16_t hits[kTileCells * kTileCells] = {};
+    // ln(2p − 1) where the cell holds returns and p > 0.5, else kNoSurface: SurfaceLikelihood
+    // compares its candidates in the log domain and takes a single exp.
+    float log_evidence[kTileCells * kTileCells];
     Tile() {
       for (float& p : probability) p = 0.5f;
+      for (float& e : log_evidence) e = kNoSurface;
     }
   };
+  static constexpr float kNoSurface = -1e30f;
   // The tile holding a cell, or null; tiles live in a dense array that grows to cover what is
   // written, so a lookup is arithmetic, not a hash.
   const Tile* TileAt(int tx, int ty) const {

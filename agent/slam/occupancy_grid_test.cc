@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <random>
+
 namespace kestrel::agent::slam {
 namespace {
 
@@ -56,6 +59,72 @@ TEST(OccupancyGridTest, InterpolationGradientPointsTowardTheWall) {
                      g.InterpolatedProbability({0.96 - e, 0}, nullptr)) /
                     (2 * e);
   EXPECT_NEAR(grad.x(), dx, 1e-3 * std::max(1.0, std::abs(dx)));
+}
+
+TEST(OccupancyGridTest, SurfaceLikelihoodIsTheBestNearbyReturnsGaussian) {
+  // Walls across a tile corner (tiles are 32 cells, 1.6 m) and a few returns on either side.
+  OccupancyGrid g{OccupancyGridOptions()};
+  std::vector<Eigen::Vector2d> ends;
+  for (double t = -0.6; t <= 0.6; t += 0.013) {
+    ends.emplace_back(1.6 + 0.3 * t, 1.6 + t);
+    ends.emplace_back(1.6 + t, 1.61 - 0.2 * t);
+  }
+  for (int i = 0; i < 3; ++i) g.InsertRays({0.3, 0.2}, ends, std::vector<uint8_t>(ends.size(), 1));
+  const double sigma = 0.05;
+  // The definition: the largest (2p − 1) exp(−d²/2σ²) over the 3 × 3 cells around the point, d to
+  // the mean of the returns in a cell, which is where the cell's returns fell.
+  auto expected = [&](const Eigen::Vector2d& p) {
+    const Eigen::Vector2i c = g.CellOf(p);
+    double best = 0;
+    for (int dy = -1; dy <= 1; ++dy) {
+      for (int dx = -1; dx <= 1; ++dx) {
+        const Eigen::Vector2i cell = c + Eigen::Vector2i(dx, dy);
+        const double prob = g.Probability(g.CenterOf(cell));
+        Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+        int n = 0;
+        for (const Eigen::Vector2d& e : ends) {
+          if (g.CellOf(e) == cell) {
+            mean += e;
+            ++n;
+          }
+        }
+        if (n == 0 || prob <= 0.5) continue;
+        mean /= n;
+        best = std::max(best,
+                        (2 * prob - 1) * std::exp(-(p - mean).squaredNorm() / (2 * sigma * sigma)));
+      }
+    }
+    return best;
+  };
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(0.9, 2.3);
+  int near_a_wall = 0, checked = 0, mismatched = 0;
+  for (int i = 0; i < 400; ++i) {
+    const Eigen::Vector2d p(u(rng), u(rng));
+    Eigen::Vector2d grad;
+    const double m = g.SurfaceLikelihood(p, sigma, &grad);
+    ASSERT_NEAR(m, expected(p), 1e-4) << p.transpose();
+    near_a_wall += m > 0.1;
+    // The gradient is the derivative of the winning Gaussian (away from cell edges, and but for
+    // the few points where two candidates tie: the largest of them has a kink there).
+    const double e = 1e-4;  // the field is float: a smaller step is lost in rounding
+    const Eigen::Vector2d ex(e, 0), ey(0, e);
+    if (g.CellOf(p + ex) == g.CellOf(p - ex) && g.CellOf(p + ey) == g.CellOf(p - ey)) {
+      const double gx = (g.SurfaceLikelihood(p + ex, sigma, nullptr) -
+                         g.SurfaceLikelihood(p - ex, sigma, nullptr)) /
+                        (2 * e);
+      const double gy = (g.SurfaceLikelihood(p + ey, sigma, nullptr) -
+                         g.SurfaceLikelihood(p - ey, sigma, nullptr)) /
+                        (2 * e);
+      ++checked;
+      mismatched += std::abs(grad.x() - gx) > 0.02 * std::max(1.0, std::abs(gx)) ||
+                    std::abs(grad.y() - gy) > 0.02 * std::max(1.0, std::abs(gy));
+    }
+  }
+  EXPECT_GT(near_a_wall, 20);
+  EXPECT_GT(checked, 300);
+  EXPECT_LE(mismatched, checked / 50);
+  EXPECT_EQ(g.SurfaceLikelihood({30, 30}, sigma, nullptr), 0);  // nothing mapped there
 }
 
 }  // namespace

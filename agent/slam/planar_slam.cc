@@ -102,8 +102,8 @@ bool ParsePlanarSlamOptions(const YAML::Node& section, config::YamlChecker* chec
     const std::string wm = w + ".matcher";
     checker->OnlyKeys(m, wm,
                       {"max_search_m", "max_search_deg", "search_step_deg", "refine_only_below_m",
-                       "refine_only_below_deg", "iterations", "residual_sigma",
-                       "independent_samples", "min_score"});
+                       "refine_only_below_deg", "iterations", "converged_step_m",
+                       "converged_step_deg", "residual_sigma", "independent_samples", "min_score"});
     ScanMatcherOptions& s = o.matcher;
     checker->NumberIn(m, "max_search_m", wm, 0, 10, &s.max_search_m);
     double d = s.max_search_rad * 180 / M_PI;
@@ -116,6 +116,10 @@ bool ParsePlanarSlamOptions(const YAML::Node& section, config::YamlChecker* chec
     if (checker->NumberIn(m, "refine_only_below_deg", wm, 0, 180, &d))
       s.refine_only_below_rad = d * M_PI / 180;
     checker->IntegerIn(m, "iterations", wm, 1, 100, &s.iterations);
+    checker->NumberIn(m, "converged_step_m", wm, 0, 1, &s.converged_step_m);
+    d = s.converged_step_rad * 180 / M_PI;
+    if (checker->NumberIn(m, "converged_step_deg", wm, 0, 10, &d))
+      s.converged_step_rad = d * M_PI / 180;
     checker->NumberIn(m, "residual_sigma", wm, 0.01, 10, &s.residual_sigma);
     checker->NumberIn(m, "independent_samples", wm, 1, 100000, &s.independent_samples);
     checker->NumberIn(m, "min_score", wm, 0, 1, &s.min_score);

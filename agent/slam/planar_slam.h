@@ -62,8 +62,9 @@ struct PlanarSlamOptions {
   // Beams used for matching and the grid: at most one point per this distance along the scan.
   double point_spacing_m = 0.05;
   // Each particle's refinement uses at most this many of them, evenly spread over the scan; 0: all.
-  // The cost is per point (30 particles: 14 ms a scan with all, 11 with 250, 5.6 with 120 in
-  // kestrel-slam-bench) but fewer points cost accuracy in the boiler mission, so all by default.
+  // The cost is per point (30 particles in kestrel-slam-bench, before the refinement stopped at 1
+  // mm steps: 14 ms a scan with all, 11 with 250, 5.6 with 120; about 5 ms with all since) but
+  // fewer points cost accuracy in the boiler mission, so all by default.
   int refine_max_points = 0;
   // Health: below these the state is degraded, and lost after lost_after_scans degraded scans.
   double degraded_match_score = 0.35;

@@ -132,14 +132,17 @@ TEST(PlanarSlamTest, NanAndOutOfRangeBeamsAreIgnored) {
 }
 
 TEST(PlanarSlamTest, OptionsParseAndRejectUnknownKeys) {
-  const YAML::Node good =
-      YAML::Load("slam: {particles: 12, proposal: imu, matcher: {max_search_deg: 30}}");
+  const YAML::Node good = YAML::Load(
+      "slam: {particles: 12, proposal: imu, matcher: {max_search_deg: 30, "
+      "converged_step_m: 0.002, converged_step_deg: 0.1}}");
   config::YamlChecker c("test.yaml");
   PlanarSlamOptions o;
   ASSERT_TRUE(ParsePlanarSlamOptions(good["slam"], &c, &o)) << c.errors();
   EXPECT_EQ(o.particles, 12);
   EXPECT_EQ(o.proposal, Proposal::kImu);
   EXPECT_NEAR(o.matcher.max_search_rad, M_PI / 6, 1e-12);
+  EXPECT_DOUBLE_EQ(o.matcher.converged_step_m, 0.002);
+  EXPECT_NEAR(o.matcher.converged_step_rad, 0.1 * M_PI / 180, 1e-12);
   const YAML::Node bad = YAML::Load("slam: {particle: 12}");
   config::YamlChecker c2("test.yaml");
   PlanarSlamOptions o2;

@@ -168,9 +168,11 @@ ScanMatch ScanMatcher::Refine(const OccupancyGrid& grid,
   const double k =
       std::max(1.0, static_cast<double>(points_body.size()) / options_.independent_samples);
   // The cost at pose and, when h is given, the normal equations' h and b there (information
-  // units: residuals over s², divided by the dependence factor).
-  auto evaluate = [&](const Pose2D& pose, Eigen::Matrix3d* h, Eigen::Vector3d* b) {
-    double sum_r2 = 0;
+  // units: residuals over s², divided by the dependence factor); *sum_m and *sum_r2 get the sums of
+  // M and (1 − M)², which give the score and the likelihood without another pass.
+  auto evaluate = [&](const Pose2D& pose, Eigen::Matrix3d* h, Eigen::Vector3d* b, double* sum_m,
+                      double* sum_r2) {
+    double m_total = 0, r2_total = 0;
     if (h) {
       h->setZero();
       b->setZero();
@@ -181,7 +183,8 @@ ScanMatch ScanMatcher::Refine(const OccupancyGrid& grid,
                               s * p.x() + c * p.y() + pose.translation.y());
       Eigen::Vector2d g;
       const double m = grid.SurfaceLikelihood(w, options_.field_sigma_m, h ? &g : nullptr);
-      sum_r2 += (1 - m) * (1 - m);
+      m_total += m;
+      r2_total += (1 - m) * (1 - m);
       if (!h) continue;
       // ∂w/∂yaw for w = R(yaw) p + t.
       const double dwx = -s * p.x() - c * p.y(), dwy = c * p.x() - s * p.y();
@@ -198,13 +201,16 @@ ScanMatch ScanMatcher::Refine(const OccupancyGrid& grid,
       *h += prior_information;
       *b += prior_information * prior_residual;
     }
-    return sum_r2 / (s2 * k) + prior_residual.dot(prior_information * prior_residual);
+    *sum_m = m_total;
+    *sum_r2 = r2_total;
+    return r2_total / (s2 * k) + prior_residual.dot(prior_information * prior_residual);
   };
 
   Pose2D pose = initial;
   Eigen::Matrix3d h;
   Eigen::Vector3d b;
-  double cost = evaluate(pose, &h, &b);
+  double sum_m = 0, sum_r2 = 0;
+  double cost = evaluate(pose, &h, &b, &sum_m, &sum_r2);
   double lambda = 1e-3;
   const double max_step_m = 3 * grid.resolution_m();
   for (int it = 0; it < std::max(1, options_.iterations); ++it) {
@@ -216,28 +222,35 @@ ScanMatch ScanMatcher::Refine(const OccupancyGrid& grid,
     const double t = step.head<2>().norm();
     if (t > max_step_m) step *= max_step_m / t;
     if (std::abs(step.z()) > 0.05) step *= 0.05 / std::abs(step.z());
+    // A step this small changes nothing whether or not it would lower the cost: at a minimum.
+    if (step.head<2>().norm() < options_.converged_step_m &&
+        std::abs(step.z()) < options_.converged_step_rad)
+      break;
     Pose2D next = pose;
     next.translation += step.head<2>();
     next.yaw_rad = NormalizeAngle(pose.yaw_rad + step.z());
     Eigen::Matrix3d next_h;
     Eigen::Vector3d next_b;
-    const double next_cost = evaluate(next, &next_h, &next_b);
+    double next_sum_m = 0, next_sum_r2 = 0;
+    const double next_cost = evaluate(next, &next_h, &next_b, &next_sum_m, &next_sum_r2);
     if (next_cost < cost) {
       pose = next;
       cost = next_cost;
       h = next_h;
       b = next_b;
+      sum_m = next_sum_m;
+      sum_r2 = next_sum_r2;
       lambda = std::max(1e-6, lambda * 0.3);
-      if (step.head<2>().norm() < options_.converged_step_m &&
-          std::abs(step.z()) < options_.converged_step_rad)
-        break;
     } else {
       lambda *= 10;
       if (lambda > 1e6) break;  // no step downhill: at a minimum
     }
   }
   out.world_T_body = pose;
-  out.score = Score(grid, points_body, pose, &out.log_likelihood);
+  // As Score at the pose (the same sums).
+  const double n = static_cast<double>(std::max<size_t>(1, points_body.size()));
+  out.score = points_body.empty() ? 0 : sum_m / n;
+  out.log_likelihood = -sum_r2 / (2 * s2) * std::min(1.0, options_.independent_samples / n);
   Eigen::Matrix3d info = h;
   info.diagonal() +=
       Eigen::Vector3d(1e-2, 1e-2, 1e-2);  // bounded covariance where the map says nothing

@@ -31,10 +31,12 @@ struct ScanMatcherOptions {
   // The likelihood field's spread around each cell's mean return
   // (OccupancyGrid::SurfaceLikelihood).
   double field_sigma_m = 0.05;
-  // Gauss-Newton refinement: at most this many iterations, stopping below these steps.
+  // Gauss-Newton refinement: at most this many iterations, stopping once a proposed step is below
+  // these (1 mm, 0.06°: far below a 5 cm cell; at 0.1 mm most refinements ran to the iteration cap,
+  // 30 particles in kestrel-slam-bench cost about twice as much, and no pose was better for it).
   int iterations = 10;
-  double converged_step_m = 1e-4;
-  double converged_step_rad = 1e-4;
+  double converged_step_m = 1e-3;
+  double converged_step_rad = 1e-3;
   // The likelihood of a scan: each point's residual 1 − M (M the surface likelihood) is Gaussian
   // with this sigma, but neighbouring points are far from independent, so a scan counts as at
   // most independent_samples measurements (GMapping's beam skipping has the same aim): without

@@ -93,6 +93,22 @@ TEST(ScanMatcherTest, RefineNeverEndsWorseThanItStarts) {
   }
 }
 
+TEST(ScanMatcherTest, RefineReportsTheScoreAndLikelihoodAtItsPose) {
+  std::mt19937_64 rng(8);
+  const OccupancyGrid grid = MapFrom(P(0, 0, 0), &rng);
+  const auto pts =
+      Points(testing::Scan(World(), P(0.1, 0.05, 0.03), testing::ScanGeometry(), 0.01, &rng));
+  const ScanMatcher matcher{ScanMatcherOptions()};
+  const ScanMatch m =
+      matcher.Refine(grid, pts, P(0.13, 0.02, 0.04), P(0.13, 0.02, 0.04), Eigen::Matrix3d::Zero());
+  double log_likelihood = 0;
+  EXPECT_NEAR(m.score, matcher.Score(grid, pts, m.world_T_body, &log_likelihood), 1e-9);
+  EXPECT_NEAR(m.log_likelihood, log_likelihood, 1e-9);
+  EXPECT_NEAR(m.world_T_body.translation.x(), 0.1, 0.01);
+  EXPECT_NEAR(m.world_T_body.translation.y(), 0.05, 0.01);
+  EXPECT_NEAR(m.world_T_body.yaw_rad, 0.03, 0.005);
+}
+
 TEST(ScanMatcherTest, AScanOfSomewhereElseIsNotTrusted) {
   std::mt19937_64 rng(5);
   const OccupancyGrid grid = MapFrom(P(0, 0, 0), &rng);
