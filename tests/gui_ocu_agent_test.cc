@@ -261,6 +261,11 @@ TEST_F(GuiOcuTest, MainWindowShowsTheRealAgentsScan) {
   ExpectScanDrawn(image);
   ExpectStatusBarUp();
   EXPECT_EQ(window_->linkStatus()->controlText().toStdString(), "IN CONTROL");
+  // The agent's localization status reaches the vehicle panel (the room is a plain box: ok).
+  EXPECT_TRUE(
+      WaitUntil([this] { return window_->vehiclePanel()->localizationText() != "-"; }, 5000));
+  EXPECT_TRUE(window_->vehiclePanel()->localizationText().startsWith("ok"))
+      << window_->vehiclePanel()->localizationText().toStdString();
 
   // The room seen from (2, 2) heading +x: the wall x = 10 lies 8 m ahead (screen up), y = 0 is 2 m
   // to the right (screen right), y = 8 is 6 m to the left (screen left). A 4 px window allows for

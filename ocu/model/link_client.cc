@@ -10,6 +10,7 @@ constexpr int kPollPeriodMs = 10;
 
 const std::optional<protocol::Telemetry> kNoTelemetry;
 const std::optional<protocol::LaserScan> kNoScan;
+const std::optional<protocol::LocalizationStatus> kNoLocalization;
 
 LinkClient::State FromProtocol(protocol::LinkState s) {
   switch (s) {
@@ -97,6 +98,7 @@ void LinkClient::Poll(Time now) {
   UpdateProperties();
   if (changes.telemetry) Q_EMIT telemetryChanged();
   if (changes.scan) Q_EMIT scanChanged();
+  if (changes.localization) Q_EMIT localizationChanged();
   if (changes.events) {
     for (const protocol::Event& e : link_->EventsSince(&events_seen_)) {
       Q_EMIT eventReceived(static_cast<int>(e.severity), QString::fromStdString(e.text));
@@ -168,6 +170,10 @@ const std::optional<protocol::Telemetry>& LinkClient::telemetry() const {
 
 const std::optional<protocol::LaserScan>& LinkClient::scan() const {
   return link_ ? link_->scan() : kNoScan;
+}
+
+const std::optional<protocol::LocalizationStatus>& LinkClient::localization() const {
+  return link_ ? link_->localization() : kNoLocalization;
 }
 
 VehicleLink::AckFn LinkClient::AckHandler(protocol::CommandType type) {

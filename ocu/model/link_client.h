@@ -3,8 +3,8 @@
 // monotonic clock and republishes its state as properties with change signals. Links Qt Core only.
 
 #include <QObject>
-#include <QString>
 #include <QSocketNotifier>
+#include <QString>
 #include <QTimer>
 #include <chrono>
 #include <functional>
@@ -82,6 +82,8 @@ class LinkClient : public QObject {
   // The latest telemetry and scan, if any arrived.
   const std::optional<protocol::Telemetry>& telemetry() const;
   const std::optional<protocol::LaserScan>& scan() const;
+  // The latest localization status, if any arrived.
+  const std::optional<protocol::LocalizationStatus>& localization() const;
 
   // Returns the display text of a state ("UP", "LOST", ...).
   static QString StateText(State state);
@@ -110,6 +112,7 @@ class LinkClient : public QObject {
   void connectedChanged();
   void telemetryChanged();
   void scanChanged();
+  void localizationChanged();
   // An event from the agent; severity is a protocol::Severity value.
   void eventReceived(int severity, const QString& text);
   void linkLost();

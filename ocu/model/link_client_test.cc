@@ -178,6 +178,29 @@ TEST_F(LinkClientTest, VehicleStateModelFollowsTelemetry) {
   EXPECT_NEAR(left, 0.4, 1e-6);
 }
 
+TEST_F(LinkClientTest, VehicleStateModelFollowsTheLocalizationStatus) {
+  VehicleStateModel vehicle(&client_);
+  QSignalSpy changed(&vehicle, &VehicleStateModel::localizationChanged);
+  EXPECT_EQ(vehicle.localizationState(), "unknown");
+  Start();
+  Run(Seconds(0.3));
+  protocol::LocalizationStatus status;
+  status.state = protocol::LocalizationState::kDegraded;
+  status.position_sigma_m = 0.12f;
+  status.reason = "scan match score 0.30 below 0.35";
+  agent_->SendLocalization(status, now_);
+  Run(Seconds(0.1));
+  ASSERT_EQ(changed.count(), 1);
+  EXPECT_TRUE(vehicle.localizationValid());
+  EXPECT_EQ(vehicle.localizationState(), "degraded");
+  EXPECT_EQ(vehicle.localizationReason(), "scan match score 0.30 below 0.35");
+  EXPECT_NEAR(vehicle.positionSigmaM(), 0.12, 1e-6);
+  status.state = protocol::LocalizationState::kLost;
+  agent_->SendLocalization(status, now_);
+  Run(Seconds(0.1));
+  EXPECT_EQ(vehicle.localizationState(), "lost");
+}
+
 TEST(VehicleStateModelTest, BodyVelocityRotatesByYaw) {
   VehicleStateModel vehicle;
   protocol::Telemetry t;

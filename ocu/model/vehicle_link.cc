@@ -64,6 +64,9 @@ PollChanges VehicleLink::Poll(Time now) {
       if (!scan_ || s->scan_id != scan_->scan_id) ++scans_received_;
       scan_ = std::move(*s);
       changes.scan = true;
+    } else if (auto* l = std::get_if<protocol::LocalizationStatus>(&r.message)) {
+      localization_ = std::move(*l);
+      changes.localization = true;
     } else if (auto* e = std::get_if<protocol::Event>(&r.message)) {
       protocol::CommandAck ack;
       ack.result = protocol::AckResult::kAccepted;

@@ -28,6 +28,7 @@ struct VehicleLinkOptions {
 struct PollChanges {
   bool telemetry = false;
   bool scan = false;
+  bool localization = false;
   bool events = false;
   bool params = false;
 };
@@ -76,6 +77,7 @@ class VehicleLink {
 
   const std::optional<protocol::Telemetry>& telemetry() const { return telemetry_; }
   const std::optional<protocol::LaserScan>& scan() const { return scan_; }
+  const std::optional<protocol::LocalizationStatus>& localization() const { return localization_; }
   const std::deque<protocol::Event>& events() const { return events_; }
   const std::map<std::string, protocol::ParamInfo>& params() const { return params_; }
   // The link to the agent as this OCU sees it.
@@ -99,6 +101,7 @@ class VehicleLink {
   protocol::LinkEndpoint::LogFn log_;
   std::optional<protocol::Telemetry> telemetry_;
   std::optional<protocol::LaserScan> scan_;
+  std::optional<protocol::LocalizationStatus> localization_;
   std::deque<protocol::Event> events_;
   std::map<std::string, protocol::ParamInfo> params_;
   bool params_changed_ = false;

@@ -11,10 +11,32 @@ VehicleStateModel::VehicleStateModel(LinkClient* link, QObject* parent) : QObjec
   connect(link, &LinkClient::telemetryChanged, this, [this, link] {
     if (link->telemetry()) setTelemetry(*link->telemetry());
   });
+  connect(link, &LinkClient::localizationChanged, this, [this, link] {
+    if (link->localization()) setLocalization(*link->localization());
+  });
 }
 
 QString VehicleStateModel::mode() const {
   return valid_ ? QString::fromUtf8(protocol::ToString(t_.mode)) : QStringLiteral("unknown");
+}
+
+QString VehicleStateModel::localizationState() const {
+  if (!localization_valid_) return QStringLiteral("unknown");
+  switch (l_.state) {
+    case protocol::LocalizationState::kOk:
+      return QStringLiteral("ok");
+    case protocol::LocalizationState::kDegraded:
+      return QStringLiteral("degraded");
+    case protocol::LocalizationState::kLost:
+      return QStringLiteral("lost");
+  }
+  return QStringLiteral("unknown");
+}
+
+void VehicleStateModel::setLocalization(const protocol::LocalizationStatus& status) {
+  l_ = status;
+  localization_valid_ = true;
+  Q_EMIT localizationChanged();
 }
 
 std::pair<double, double> VehicleStateModel::BodyVelocityMps() const {

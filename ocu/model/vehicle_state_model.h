@@ -25,6 +25,8 @@ class VehicleStateModel : public QObject {
   Q_PROPERTY(QString mode READ mode NOTIFY stateChanged)
   Q_PROPERTY(double batteryVolts READ batteryVolts NOTIFY stateChanged)
   Q_PROPERTY(double batteryPercent READ batteryPercent NOTIFY stateChanged)
+  Q_PROPERTY(QString localizationState READ localizationState NOTIFY localizationChanged)
+  Q_PROPERTY(QString localizationReason READ localizationReason NOTIFY localizationChanged)
 
  public:
   // Creates a model that follows link's telemetry (or, with nullptr, only setTelemetry()).
@@ -48,19 +50,33 @@ class VehicleStateModel : public QObject {
   double batteryVolts() const { return t_.battery_v; }
   double batteryPercent() const { return t_.battery_percent; }
 
+  // The localization's state ("ok", "degraded", "lost"; "unknown" before its first status), why
+  // when not ok, and its one-sigma uncertainties.
+  QString localizationState() const;
+  QString localizationReason() const { return QString::fromStdString(l_.reason); }
+  bool localizationValid() const { return localization_valid_; }
+  double positionSigmaM() const { return l_.position_sigma_m; }
+  double yawSigmaRad() const { return l_.yaw_sigma_rad; }
+  double altitudeSigmaM() const { return l_.altitude_sigma_m; }
+
   // Returns the world-frame velocity rotated into the vehicle's frame: {forward, left} in m/s.
   std::pair<double, double> BodyVelocityMps() const;
 
  public Q_SLOTS:
   // Replaces the state with telemetry.
   void setTelemetry(const kestrel::protocol::Telemetry& telemetry);
+  // Replaces the localization status.
+  void setLocalization(const kestrel::protocol::LocalizationStatus& status);
 
  Q_SIGNALS:
   void stateChanged();
+  void localizationChanged();
 
  private:
   bool valid_ = false;
   protocol::Telemetry t_;
+  bool localization_valid_ = false;
+  protocol::LocalizationStatus l_;
 };
 
 }  // namespace kestrel::ocu::model

@@ -219,4 +219,8 @@ void FakeAgent::SendEvent(protocol::Severity severity, const std::string& text, 
     endpoint_.SendRequest(peer, e, now, nullptr);
 }
 
+void FakeAgent::SendLocalization(const protocol::LocalizationStatus& status, Time now) {
+  for (const protocol::PeerAddress& peer : endpoint_.Peers()) endpoint_.Send(peer, status, now);
+}
+
 }  // namespace kestrel::ocu::testing

@@ -63,6 +63,8 @@ class FakeAgent {
 
   // Sends an event to every connected OCU.
   void SendEvent(protocol::Severity severity, const std::string& text, Time now);
+  // Sends a localization status to every connected OCU.
+  void SendLocalization(const protocol::LocalizationStatus& status, Time now);
 
   // While silent the agent neither receives nor sends anything, as if the radio were off.
   void SetSilent(bool silent) { silent_ = silent; }

@@ -39,17 +39,45 @@ VehiclePanel::VehiclePanel(model::VehicleStateModel* model, QWidget* parent)
   altitude_ = ValueLabel(box);
   mode_ = ValueLabel(box);
   battery_ = ValueLabel(box);
+  localization_ = ValueLabel(box);
+  localization_->setWordWrap(true);
   form->addRow(tr("Position (m)"), position_);
   form->addRow(tr("Velocity (m/s)"), velocity_);
   form->addRow(tr("Yaw (deg)"), yaw_);
   form->addRow(tr("Altitude (m)"), altitude_);
   form->addRow(tr("Mode"), mode_);
   form->addRow(tr("Battery"), battery_);
+  form->addRow(tr("Localization"), localization_);
   auto* layout = new QVBoxLayout(this);
   layout->setContentsMargins(0, 0, 0, 0);
   layout->addWidget(box);
   connect(model_, &model::VehicleStateModel::stateChanged, this, &VehiclePanel::Refresh);
+  connect(model_, &model::VehicleStateModel::localizationChanged, this,
+          &VehiclePanel::RefreshLocalization);
   Refresh();
+  RefreshLocalization();
+}
+
+void VehiclePanel::RefreshLocalization() {
+  if (!model_->localizationValid()) {
+    localization_->setText(QStringLiteral("-"));
+    localization_->setStyleSheet(QString());
+    return;
+  }
+  const QString state = model_->localizationState();
+  QString text = QStringLiteral("%1  ±%2 m  ±%3°  z ±%4 m")
+                     .arg(state)
+                     .arg(model_->positionSigmaM(), 0, 'f', 2)
+                     .arg(model_->yawSigmaRad() * 180.0 / M_PI, 0, 'f', 1)
+                     .arg(model_->altitudeSigmaM(), 0, 'f', 2);
+  if (!model_->localizationReason().isEmpty())
+    text += QStringLiteral("\n") + model_->localizationReason();
+  localization_->setText(text);
+  // Never a silent jump: a degraded or lost estimate stands out.
+  localization_->setStyleSheet(
+      state == QLatin1String("lost")       ? QStringLiteral("color: white; background: #c62828;")
+      : state == QLatin1String("degraded") ? QStringLiteral("background: #f9a825;")
+                                           : QString());
 }
 
 void VehiclePanel::Refresh() {

@@ -1,6 +1,6 @@
 #pragma once
-// A form of the vehicle's state: position, velocity, yaw, altitude, mode and battery, bound to a
-// VehicleStateModel.
+// A form of the vehicle's state: position, velocity, yaw, altitude, mode, battery and the
+// localization's health, bound to a VehicleStateModel.
 
 #include <QLabel>
 #include <QWidget>
@@ -18,9 +18,12 @@ class VehiclePanel : public QWidget {
 
   // The text of the mode field, for tests.
   QString modeText() const { return mode_->text(); }
+  // The text of the localization field, for tests.
+  QString localizationText() const { return localization_->text(); }
 
  private:
   void Refresh();
+  void RefreshLocalization();
 
   model::VehicleStateModel* const model_;
   QLabel* position_;
@@ -29,6 +32,7 @@ class VehiclePanel : public QWidget {
   QLabel* altitude_;
   QLabel* mode_;
   QLabel* battery_;
+  QLabel* localization_;
 };
 
 }  // namespace kestrel::ocu::widgets
