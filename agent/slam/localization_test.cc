@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <vector>
@@ -9,6 +10,7 @@
 #include "agent/control/velocity_controller.h"
 #include "agent/sim/twin.h"
 #include "agent/sim/twin_config.h"
+#include "shared/geometry/camera_mount.h"
 #include "shared/testing/test_files.h"
 
 namespace kestrel::agent::slam {
@@ -37,6 +39,9 @@ struct Errors {
   int levels = 0;
   std::vector<double> ceilings_m;
   uint64_t sloped_readings = 0;
+  // The camera's pose from the estimate against the twin's: position, and the angle between the
+  // optical axes, worst over the flight (the head tilted 20° down).
+  double camera_position_max_m = 0, camera_axis_max_rad = 0;
 };
 
 // A velocity setpoint (world) and yaw rate at time t.
@@ -128,6 +133,17 @@ Errors FlyBoiler(uint64_t seed, int particles, const Setpoint& setpoint = ClimbO
     sum_z += ez * ez;
     e.planar_max_m = std::max(e.planar_max_m, ep);
     e.altitude_max_m = std::max(e.altitude_max_m, std::abs(ez));
+    geometry::CameraMount mount;
+    mount.offset_body_m = config.camera.mount_offset_body_m;
+    mount.stabilization_limit_rad = config.camera.stabilization_limit_rad;
+    const double tilt = -20 * M_PI / 180;
+    const Eigen::Isometry3d cam = geometry::CameraPoseInWorld(mount, est.world_T_body, tilt);
+    const Eigen::Isometry3d cam_truth = sim::CameraPoseInWorld(config.camera, truth, tilt);
+    e.camera_position_max_m =
+        std::max(e.camera_position_max_m, (cam.translation() - cam_truth.translation()).norm());
+    e.camera_axis_max_rad = std::max(
+        e.camera_axis_max_rad,
+        std::acos(std::clamp(cam.linear().col(2).dot(cam_truth.linear().col(2)), -1.0, 1.0)));
     ++e.samples;
   }
   e.planar_rms_m = std::sqrt(sum_p / std::max(1, e.samples));
@@ -149,6 +165,9 @@ TEST(LocalizationTest, TracksTheTruthInTheBoilerWhileClimbingAlongAWall) {
   EXPECT_LT(e.yaw_rms_rad, 1.0 * M_PI / 180);
   EXPECT_LT(e.altitude_rms_m, 0.03);
   EXPECT_GT(e.cloud, 1000u);  // the walls, voxelized
+  // world_T_camera from the estimate: where the camera pipeline projects the map from.
+  EXPECT_LT(e.camera_position_max_m, 0.10);
+  EXPECT_LT(e.camera_axis_max_rad, 1.5 * M_PI / 180);
   EXPECT_GE(e.levels, 1);
 }
 

@@ -11,3 +11,9 @@ target_sources(kestrel_geometry PRIVATE pinhole_camera.cc)
 if(KESTREL_BUILD_TESTS)
   kestrel_test(pinhole_camera_test SOURCES pinhole_camera_test.cc LIBS kestrel_geometry)
 endif()
+
+# The inspection camera's pan-tilt head: where the camera looks from, for the twin and the agent.
+target_sources(kestrel_geometry PRIVATE camera_mount.cc)
+if(KESTREL_BUILD_TESTS)
+  kestrel_test(camera_mount_test SOURCES camera_mount_test.cc LIBS kestrel_geometry)
+endif()
