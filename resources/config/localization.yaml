@@ -13,7 +13,7 @@ localization:
   cloud_voxel_m: 0.10
   cloud_max_points: 200000
   slam:
-    particles: 10                     # kestrel-slam-bench: 4.7 ms a scan here; 30 particles cost 14 ms
+    particles: 10                     # kestrel-slam-bench: about 1.5 ms of CPU a scan; 30 particles about 5 ms
     proposal: scan_match
     lines:
       split_distance_m: 0.08            # above the 30 mm tube ripple
