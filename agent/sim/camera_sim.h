@@ -6,18 +6,20 @@
 // The renderer casts one ray per readout pixel (through the centre of the binned pixel) and so
 // costs only what the sensor reads out: the AOI, binned. Shading: irradiance E = Σ_LED I
 // cos(incidence) / d² (d from each LED), pixel electrons = K E albedo cos⁴(off-axis) t × (binned
-// pixels summed), with K = A_pixel QE / (4 N² h ν); then shot noise (Gaussian of variance e), read
-// noise, full-well and 8-bit clipping, gain. Motion blur: the image is rendered at the mid-exposure
-// pose and each pixel is smeared along the image motion of its surface point between the exposure's
-// start and end poses. Colour formats are the Bayer mosaic (RG/GB...) or packed RGB. Not modelled:
-// lens distortion, rolling shutter, shadows cast by the LEDs (they sit a few centimetres from the
-// lens), dark current.
+// pixels summed), with K = A_pixel QE / (4 N² h ν); then shot noise (Gaussian of variance e) and
+// read noise, drawn as one Gaussian of their summed variance, full-well and 8-bit clipping, gain.
+// Motion blur: the image is rendered at the mid-exposure pose and each pixel is smeared along the
+// image motion of its surface point between the exposure's start and end poses. Colour formats are
+// the Bayer mosaic (RG/GB...) or packed RGB. Not modelled: lens distortion, rolling shutter,
+// shadows cast by the LEDs (they sit a few centimetres from the lens), dark current.
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <memory>
 #include <random>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "agent/sim/body_state.h"
@@ -65,9 +67,11 @@ struct CameraOptions {
   // Renderer.
   double max_range_m = 30;
   int max_blur_samples = 16;  // per pixel along its motion
-  // Binned readouts (the overview): cast rays 2 pixels apart and interpolate between rays that met
-  // the same smooth surface (same solid, distance within 1 %, normals within 14°, albedo within
-  // 0.03); every other pixel gets its own ray. Unbinned readouts (detail) cast one ray per pixel.
+  // Binned readouts (the overview): cast rays 2 pixels apart and interpolate a pixel between rays
+  // that met the same smooth surface (same solid, distance within 1 %, normals within 14°, albedo
+  // within 0.03): the grid rays around it or, for a pixel amid four, the rays of the pixels above
+  // and below or left and right of it when those were cast; every other pixel gets its own ray.
+  // Unbinned readouts (detail) cast one ray per pixel.
   bool interpolate_binned = true;
 };
 
@@ -188,23 +192,38 @@ class CameraSim {
   const RayCaster* world_;
   const geometry::PinholeCamera pinhole_;
   const double electrons_per_irradiance_s_;
-  std::mt19937_64 rng_;
-  std::vector<float> normal_table_;  // standard normal samples, indexed by 16 random bits
+  std::mt19937_64 rng_;  // one draw a frame seeds the frame's noise
   // Per-frame scratch, grown on demand.
-  std::vector<float> radiance_;  // electrons per second, per readout pixel and channel
-  std::vector<float> motion_;    // image motion over the exposure, readout pixels (dx, dy)
-  std::vector<double> column_x_, row_y_;
-  struct SurfaceKey {  // what a grid ray met, to decide whether to interpolate
-    bool hit = false;
-    float distance_m = 0;
-    Eigen::Vector3f normal = Eigen::Vector3f::Zero();
-    Eigen::Vector3f albedo = Eigen::Vector3f::Zero();
-    const char* what = nullptr;
-    Material material = Material::kPlain;
-    int target_id = -1;
+  std::vector<float> radiance_;        // electrons over the exposure, per readout pixel and channel
+  std::vector<float> motion_;          // image motion over the exposure, readout pixels (dx, dy)
+  std::vector<float> signal_, noise_;  // one output row: electrons, and their noise
+  std::vector<double> column_x_, row_y_;   // normalized image coordinates of the pixel centres
+  std::vector<float> column_x2_, row_y2_;  // their squares
+  // What the rays of a row of pixels met, to decide whether to interpolate between them: one entry
+  // a pixel, field by field so that testing a whole row vectorizes.
+  struct KeyRow {
+    std::vector<uint32_t> identity;  // 0: nothing; else 1 + the index of (what, material, target)
+    std::vector<float> distance_m, normal_x, normal_y, normal_z, red, green, blue;
+    std::vector<uint8_t> cast;  // the pixel's own ray was cast (else it was interpolated: no key)
+
+    void Resize(size_t n);
+    // Sets entry k from what its ray met (nullptr: nothing) and the hit's identity.
+    void Set(size_t k, const SurfaceHit* hit, uint32_t hit_identity);
   };
-  std::vector<SurfaceKey> keys_;       // two rows of the binned grid: this one and the one above
-  std::vector<uint8_t> coherent_;      // per key of those rows: coherent with its right neighbour
+  // Writes whether entries a0 + k of a and b0 + k of b, k < n, met the same smooth surface (the
+  // same solid, distances within 1 %, normals within 14°, albedo within 0.03) into coherent[k].
+  static void Coherent(const KeyRow& a, size_t a0, const KeyRow& b, size_t b0, size_t n,
+                       bool* coherent);
+  KeyRow grid_keys_[2];  // two rows of the binned grid: this one and the one above
+  KeyRow odd_keys_[2];   // the same rows' odd pixels
+  KeyRow between_keys_;  // the even pixels of the row between them
+  // Per grid key of those rows: coherent with its right neighbour; and the row between's tests (in
+  // arrays of bool, not vectors of bytes: a byte may alias the keys, which keeps the tests from
+  // vectorizing).
+  std::unique_ptr<bool[]> right_[2], down_, diagonal_;
+  size_t tests_size_ = 0;
+  // The (what, material, target) of this frame's hits, for KeyRow::identity.
+  std::vector<std::tuple<const char*, Material, int>> identities_;
   std::vector<SurfaceHit> band_hits_;  // one band of rows cast with RayCaster::CastGrid
   std::vector<uint8_t> band_mask_;
 };

@@ -4,6 +4,9 @@
 
 #include <cmath>
 #include <numeric>
+#include <optional>
+#include <random>
+#include <string>
 
 #include "agent/sim/testing/fake_world_camera.h"
 #include "agent/sim/world.h"
@@ -270,6 +273,28 @@ TEST(CameraSimTest, NoiseMatchesTheConfiguredSensor) {
       std::sqrt((electrons + o.read_noise_e * o.read_noise_e) * dn_per_e * dn_per_e + 1 / 12.0);
   EXPECT_NEAR(std::sqrt(var), expected_sd, 0.08 * expected_sd)
       << "mean " << mean << " e " << electrons;
+  // Normal: the kurtosis of a Gaussian (3; the 8-bit rounding lowers it by under 0.01), not of a
+  // sum of a few uniform draws (2.4 for two) nor of a heavy-tailed law.
+  double m4 = 0;
+  for (uint8_t v : img) m4 += std::pow(v - mean, 4);
+  m4 /= img.size();
+  EXPECT_NEAR(m4 / (var * var), 3.0, 0.25);
+  // Independent from pixel to pixel, across and down: the difference of two neighbours has twice
+  // the variance of one.
+  const int side = 128;
+  for (const int step : {1, side}) {
+    double diff_var = 0;
+    int n = 0;
+    for (int j = 0; j + (step == side) < side; ++j) {
+      for (int i = 0; i + (step == 1) < side; ++i) {
+        const int p = j * side + i;
+        diff_var += std::pow(img[p] - img[p + step], 2);
+        ++n;
+      }
+    }
+    diff_var /= n;
+    EXPECT_NEAR(std::sqrt(diff_var / 2), expected_sd, 0.08 * expected_sd) << "step " << step;
+  }
 }
 
 // Width of the bright stripe's column profile, as its standard deviation in pixels.
@@ -428,13 +453,15 @@ TEST(CameraSimTest, InterpolatedOverviewMatchesOneRayPerPixel) {
 
 // The same in the shipped boiler, where tubes, fins, texture and a corrosion target make the
 // coherence test fall back to single rays often: the interpolated overview stays within noise of
-// one ray per pixel (today: 0.32 DN mean absolute difference, 99.95 % of pixels within 8 DN).
+// one ray per pixel (today: 0.32 DN mean absolute difference, 99.95 % of pixels within 8 DN), and
+// the same seed renders the same frame.
 TEST(CameraSimTest, InterpolatedBoilerOverviewMatchesOneRayPerPixel) {
   World world;
   ASSERT_EQ(LoadWorld(kestrel::testing::SourcePath("resources/worlds/boiler.yaml"), &world), "");
   CameraOptions exact_options;
   exact_options.interpolate_binned = false;
-  CameraSim fast(CameraOptions{}, &world, 5), exact(exact_options, &world, 5);
+  CameraSim fast(CameraOptions{}, &world, 5), again(CameraOptions{}, &world, 5),
+      exact(exact_options, &world, 5);
   CameraFrameRequest r = Overview();
   r.exposure_us = 2000;
   // 1.5 m in front of the y_min wall's corrosion patch (target 1 at x 2.0 m, z 6.0 m).
@@ -443,9 +470,11 @@ TEST(CameraSimTest, InterpolatedBoilerOverviewMatchesOneRayPerPixel) {
       Eigen::Vector3d(2.0, 1.5 + 0.03 + fast.options().mount_offset_body_m.x(), 6.0);
   s.body.yaw_rad = -M_PI / 2;
   s.body.world_R_body = RotationFromEuler(0, 0, s.body.yaw_rad);
-  std::vector<uint8_t> a(r.bytes()), b(r.bytes());
+  std::vector<uint8_t> a(r.bytes()), b(r.bytes()), c(r.bytes());
   ASSERT_EQ(fast.Render(r, s, s, a.data(), a.size()), "");
   ASSERT_EQ(exact.Render(r, s, s, b.data(), b.size()), "");
+  ASSERT_EQ(again.Render(r, s, s, c.data(), c.size()), "");
+  EXPECT_EQ(a, c);
   double sum = 0;
   size_t within = 0;
   for (size_t i = 0; i < a.size(); ++i) {
@@ -456,6 +485,69 @@ TEST(CameraSimTest, InterpolatedBoilerOverviewMatchesOneRayPerPixel) {
   EXPECT_GT(Mean(b), 20);
   EXPECT_LT(sum / a.size(), 0.6);
   EXPECT_GT(static_cast<double>(within) / a.size(), 0.995);
+}
+
+// While the camera moves, the interpolated overview's motion blur matches one ray per pixel's: each
+// interpolated pixel's motion is its neighbours' mean.
+TEST(CameraSimTest, InterpolatedOverviewBlursLikeOneRayPerPixel) {
+  testing::FakeTubeWall wall(1.8);
+  CameraOptions exact_options;
+  exact_options.interpolate_binned = false;
+  CameraSim fast(CameraOptions{}, &wall, 6), exact(exact_options, &wall, 6);
+  CameraFrameRequest r = Overview();
+  r.exposure_us = 8000;
+  const Eigen::Isometry3d pose = CameraPoseInWorld(fast.options(), Hover(), 0);
+  Eigen::Isometry3d start = pose, end = pose;
+  start.translation() -= 0.004 * pose.linear().col(0);  // 1 m/s sideways: 6 binned pixels
+  end.translation() += 0.004 * pose.linear().col(0);
+  std::vector<uint8_t> a(r.bytes()), b(r.bytes()), sharp(r.bytes());
+  ASSERT_EQ(fast.RenderFromPoses(r, start, end, a.data(), a.size()), "");
+  ASSERT_EQ(exact.RenderFromPoses(r, start, end, b.data(), b.size()), "");
+  ASSERT_EQ(exact.RenderFromPoses(r, pose, pose, sharp.data(), sharp.size()), "");
+  double sum = 0, blurred = 0;
+  for (size_t i = 0; i < a.size(); ++i) {
+    sum += std::abs(a[i] - b[i]);
+    blurred += std::abs(b[i] - sharp[i]);
+  }
+  EXPECT_GT(blurred / a.size(), 2.0);  // the motion shows
+  EXPECT_LT(sum / a.size(), 0.5);
+}
+
+// The camera casts the pixels it cannot interpolate one at a time as grids of one ray, the path a
+// world makes fast for it (World's is faster than its CastRay): they must meet what CastRay meets.
+TEST(CameraSimTest, GridsOfOneRayMeetWhatCastRayMeets) {
+  for (const std::string name : {"boiler", "multifloor", "room"}) {
+    World world;
+    ASSERT_EQ(LoadWorld(kestrel::testing::SourcePath("resources/worlds/" + name + ".yaml"), &world),
+              "");
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<double> unit(0, 1), signed_unit(-1, 1);
+    int hits = 0;
+    for (int k = 0; k < 3000; ++k) {
+      const Eigen::Vector3d o =
+          world.shell.size_m.cwiseProduct(Eigen::Vector3d(unit(rng), unit(rng), unit(rng)));
+      const Eigen::Vector3d dir =
+          Eigen::Vector3d(signed_unit(rng), signed_unit(rng), signed_unit(rng)).normalized();
+      const std::optional<SurfaceHit> expected = world.CastRay(o, dir, 30);
+      SurfaceHit got;
+      uint8_t met = 0;
+      world.CastGrid(o, dir, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), 1, 1, 30, &got, &met,
+                     0);
+      ASSERT_EQ(met != 0, expected.has_value()) << name << " ray " << k;
+      if (!expected) continue;
+      ++hits;
+      // The grid normalizes the direction again, which can move its last bits, and a ray grazing
+      // a tube magnifies that: hits agree to far below a millimetre.
+      EXPECT_EQ(got.surface_id, expected->surface_id) << name << " ray " << k;
+      EXPECT_NEAR(got.distance_m, expected->distance_m, 1e-9) << name << " ray " << k;
+      EXPECT_LT((got.normal_world - expected->normal_world).norm(), 1e-6) << name << " ray " << k;
+      EXPECT_LT((got.albedo_rgb - expected->albedo_rgb).norm(), 1e-6) << name << " ray " << k;
+      EXPECT_EQ(got.material, expected->material) << name << " ray " << k;
+      EXPECT_EQ(got.target_id, expected->target_id) << name << " ray " << k;
+      EXPECT_EQ(got.what, expected->what) << name << " ray " << k;
+    }
+    EXPECT_GT(hits, 2000) << name;
+  }
 }
 
 }  // namespace

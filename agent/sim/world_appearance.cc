@@ -34,19 +34,21 @@ float ValueNoise(double x, double y) {
 }
 
 // Two octaves, coarse stains and fine grain, precomputed on a 2 m tile that repeats: one bilinear
-// lookup per hit keeps camera rendering within its budget.
+// lookup per hit keeps camera rendering within its budget. The tile is stored with its first row
+// and column repeated after its last, so a lookup's four texels need no wrapping.
 constexpr int kTileTexels = 256;
+constexpr int kTileStride = kTileTexels + 1;
 constexpr double kTileMetres = 2.0;
 
 struct TextureTile {
-  float texel[kTileTexels * kTileTexels];
+  float texel[kTileStride * kTileStride];
   TextureTile() {
     const double k = kTileMetres / kTileTexels;
-    for (int y = 0; y < kTileTexels; ++y) {
-      for (int x = 0; x < kTileTexels; ++x) {
+    for (int y = 0; y < kTileStride; ++y) {
+      for (int x = 0; x < kTileStride; ++x) {
         // Periodic: octave frequencies are whole cycles per tile (3/m → 6, 23/m → 46 per 2 m).
-        const double u = x * k, v = y * k;
-        texel[y * kTileTexels + x] =
+        const double u = (x % kTileTexels) * k, v = (y % kTileTexels) * k;
+        texel[y * kTileStride + x] =
             0.65f * ValueNoise(std::fmod(u * 3.0, 6.0), std::fmod(v * 3.0, 6.0)) +
             0.35f * ValueNoise(std::fmod(u * 23.0, 46.0), std::fmod(v * 23.0, 46.0));
       }
@@ -59,17 +61,15 @@ const TextureTile kTile;
 
 // Inlined into WallAlbedo, which samples it up to four times per hit.
 inline float TileTexture(double x, double y) {
-  const float fx = static_cast<float>(x * (kTileTexels / kTileMetres));
-  const float fy = static_cast<float>(y * (kTileTexels / kTileMetres));
-  int ix = static_cast<int>(fx), iy = static_cast<int>(fy);
-  ix -= fx < static_cast<float>(ix);
-  iy -= fy < static_cast<float>(iy);
-  const float tx = fx - static_cast<float>(ix), ty = fy - static_cast<float>(iy);
-  const int x0 = ix & (kTileTexels - 1), y0 = iy & (kTileTexels - 1);
-  const int x1 = (x0 + 1) & (kTileTexels - 1), y1 = (y0 + 1) & (kTileTexels - 1);
-  const float* t = kTile.texel;
-  const float a = t[y0 * kTileTexels + x0], b = t[y0 * kTileTexels + x1];
-  const float c = t[y1 * kTileTexels + x0], d = t[y1 * kTileTexels + x1];
+  // Shifted by whole tiles to be positive (for coordinates above -2 km): truncation floors.
+  constexpr double kShift = kTileTexels * 1024.0;
+  const double fx = x * (kTileTexels / kTileMetres) + kShift;
+  const double fy = y * (kTileTexels / kTileMetres) + kShift;
+  const int64_t ix = static_cast<int64_t>(fx), iy = static_cast<int64_t>(fy);
+  const float tx = static_cast<float>(fx - static_cast<double>(ix));
+  const float ty = static_cast<float>(fy - static_cast<double>(iy));
+  const float* t = &kTile.texel[(iy & (kTileTexels - 1)) * kTileStride + (ix & (kTileTexels - 1))];
+  const float a = t[0], b = t[1], c = t[kTileStride], d = t[kTileStride + 1];
   const float top = a + (b - a) * tx, bottom = c + (d - c) * tx;
   return top + (bottom - top) * ty;
 }
