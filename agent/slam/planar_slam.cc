@@ -56,8 +56,8 @@ bool ParsePlanarSlamOptions(const YAML::Node& section, config::YamlChecker* chec
   checker->OnlyKeys(
       section, w,
       {"particles", "proposal", "resample_ess_fraction", "insert_distance_m", "insert_angle_deg",
-       "point_spacing_m", "refine_max_points", "degraded_match_score", "degraded_ess_fraction",
-       "lost_after_scans", "lines", "walls", "grid", "matcher"});
+       "point_spacing_m", "refine_max_points", "refresh_after_scans", "degraded_match_score",
+       "degraded_ess_fraction", "lost_after_scans", "lines", "walls", "grid", "matcher"});
   checker->IntegerIn(section, "particles", w, 1, 1000, &o.particles);
   std::string proposal = o.proposal == Proposal::kImu ? "imu" : "scan_match";
   if (checker->Choice(section, "proposal", w, {"imu", "scan_match"}, &proposal))
@@ -69,6 +69,7 @@ bool ParsePlanarSlamOptions(const YAML::Node& section, config::YamlChecker* chec
     o.insert_angle_rad = deg * M_PI / 180;
   checker->NumberIn(section, "point_spacing_m", w, 0, 1, &o.point_spacing_m);
   checker->IntegerIn(section, "refine_max_points", w, 0, 100000, &o.refine_max_points);
+  checker->IntegerIn(section, "refresh_after_scans", w, 0, 100000, &o.refresh_after_scans);
   checker->NumberIn(section, "degraded_match_score", w, 0, 1, &o.degraded_match_score);
   checker->NumberIn(section, "degraded_ess_fraction", w, 0, 1, &o.degraded_ess_fraction);
   checker->IntegerIn(section, "lost_after_scans", w, 1, 100000, &o.lost_after_scans);
@@ -143,8 +144,7 @@ struct PlanarSlam::Particle {
   double log_weight = 0;
   std::vector<WallLandmark> walls;
   OccupancyGrid grid;
-  Pose2D last_insert;
-  bool inserted = false;
+  bool inserted = false;  // the grid holds a scan
 };
 
 PlanarSlam::PlanarSlam(const PlanarSlamOptions& options, uint64_t seed)
@@ -183,7 +183,6 @@ std::vector<Eigen::Vector2d> ScanPoints(const drivers::RangeScan& scan, double s
 }  // namespace
 
 int PlanarSlam::UpdateParticle(Particle* k, const std::vector<LineFeature>& lines_seen,
-                               const std::vector<Eigen::Vector2d>& points_body,
                                const std::vector<Eigen::Vector2d>& refine_points,
                                const MotionPrior& prior, const Pose2D* correction,
                                double* match_score) {
@@ -197,7 +196,7 @@ int PlanarSlam::UpdateParticle(Particle* k, const std::vector<LineFeature>& line
   bool scan_matched = false;
 
   // GMapping's improved proposal: the scan matched against this particle's own grid.
-  if (options_.proposal == Proposal::kScanMatch && k->inserted && !points_body.empty()) {
+  if (options_.proposal == Proposal::kScanMatch && k->inserted && !refine_points.empty()) {
     const Pose2D start = correction ? predicted * *correction : predicted;
     const ScanMatch m =
         matcher_.Refine(k->grid, refine_points, start, predicted, predicted_cov.inverse());
@@ -329,16 +328,6 @@ int PlanarSlam::UpdateParticle(Particle* k, const std::vector<LineFeature>& line
   }
   k->walls.resize(kept);
 
-  // The grid, once the particle moved enough since it last wrote it.
-  const Eigen::Vector3d moved = Difference(k->pose, k->last_insert);
-  if (!k->inserted || moved.head<2>().norm() >= options_.insert_distance_m ||
-      std::abs(moved.z()) >= options_.insert_angle_rad) {
-    std::vector<Eigen::Vector2d> ends(points_body.size());
-    for (size_t i = 0; i < points_body.size(); ++i) ends[i] = k->pose * points_body[i];
-    k->grid.InsertRays(k->pose.translation, ends, std::vector<uint8_t>(ends.size(), 1));
-    k->last_insert = k->pose;
-    k->inserted = true;
-  }
   return associated;
 }
 
@@ -435,9 +424,9 @@ SlamUpdate PlanarSlam::Update(const drivers::RangeScan& scan, const MotionPrior&
       std::vector<Eigen::Vector2d> ends(points.size());
       for (size_t i = 0; i < points.size(); ++i) ends[i] = k.pose * points[i];
       k.grid.InsertRays(k.pose.translation, ends, std::vector<uint8_t>(ends.size(), 1));
-      k.last_insert = k.pose;
       k.inserted = true;
     }
+    last_insert_ = Pose2D();
     out.used = true;
     out.landmarks = static_cast<int>(lines.size());
     out.health = SlamHealth();
@@ -486,7 +475,7 @@ SlamUpdate PlanarSlam::Update(const drivers::RangeScan& scan, const MotionPrior&
   double associated = 0, score_sum = 0;
   std::vector<double> scores(particles_.size());
   for (size_t i = 0; i < particles_.size(); ++i) {
-    associated += UpdateParticle(&particles_[i], lines, points, refine_points, prior,
+    associated += UpdateParticle(&particles_[i], lines, refine_points, prior,
                                  use_correction ? &correction : nullptr, &scores[i]);
     score_sum += scores[i];
   }
@@ -509,6 +498,32 @@ SlamUpdate PlanarSlam::Update(const drivers::RangeScan& scan, const MotionPrior&
       lines.empty() ? 0 : associated / (static_cast<double>(lines.size()) * particles_.size());
   out.health.scan_match_score = scores[best];
   Estimate(&out);
+  // The grids, once the estimate moved enough since they were last written: all particles write
+  // the same scans, each from its own pose. Were each to decide on its own motion, those that
+  // overestimate it would write more often, see more of what lies ahead in their maps, score
+  // higher and win the resampling: the estimate would run ahead along a corridor.
+  // A scan the best match does not explain rests on the prior alone: written, it would corrupt the
+  // map. One explained only in part, scan after scan, means the map is stale here (another floor's
+  // walls seen through an opening): writing it every refresh_after_scans lets the map follow.
+  const bool matching = options_.proposal == Proposal::kScanMatch;
+  const bool explained = !matching || scores[best] >= options_.matcher.min_score;
+  const bool stale = matching && scores[best] < options_.degraded_match_score;
+  ++scans_since_insert_;
+  const Eigen::Vector3d moved = Difference(out.world_T_body, last_insert_);
+  const bool refresh = stale && options_.refresh_after_scans > 0 &&
+                       scans_since_insert_ >= options_.refresh_after_scans;
+  if (explained && (refresh || moved.head<2>().norm() >= options_.insert_distance_m ||
+                    std::abs(moved.z()) >= options_.insert_angle_rad)) {
+    std::vector<Eigen::Vector2d> ends(points.size());
+    const std::vector<uint8_t> hits(points.size(), 1);
+    for (Particle& k : particles_) {
+      for (size_t i = 0; i < points.size(); ++i) ends[i] = k.pose * points[i];
+      k.grid.InsertRays(k.pose.translation, ends, hits);
+      k.inserted = true;
+    }
+    last_insert_ = out.world_T_body;
+    scans_since_insert_ = 0;
+  }
   if (ess < options_.resample_ess_fraction * static_cast<double>(particles_.size())) {
     Resample();
     best_ = 0;

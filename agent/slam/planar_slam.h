@@ -66,6 +66,10 @@ struct PlanarSlamOptions {
   // mm steps: 14 ms a scan with all, 11 with 250, 5.6 with 120; about 5 ms with all since) but
   // fewer points cost accuracy in the boiler mission, so all by default.
   int refine_max_points = 0;
+  // While the match score stays below degraded_match_score (the map no longer explains what the
+  // laser sees, as after another floor's walls were seen through an opening), the grids are
+  // written every this many scans even without motion, so that the map follows; 0: never.
+  int refresh_after_scans = 10;
   // Health: below these the state is degraded, and lost after lost_after_scans degraded scans.
   double degraded_match_score = 0.35;
   double degraded_ess_fraction = 0.15;
@@ -120,9 +124,9 @@ class PlanarSlam {
 
  private:
   struct Particle;
-  // One particle's proposal, sampling, landmark update and weight; returns lines associated.
+  // One particle's proposal, sampling, landmark update and weight (the grids are written for all
+  // particles at once, in Update); returns lines associated.
   int UpdateParticle(Particle* particle, const std::vector<LineFeature>& lines,
-                     const std::vector<Eigen::Vector2d>& points_body,
                      const std::vector<Eigen::Vector2d>& refine_points, const MotionPrior& prior,
                      const geometry::Pose2D* correction, double* match_score);
   void Resample();
@@ -135,6 +139,8 @@ class PlanarSlam {
   int best_ = 0;
   int scans_ = 0;
   int degraded_scans_ = 0;
+  geometry::Pose2D last_insert_;  // the estimate when the grids were last written
+  int scans_since_insert_ = 0;
   SlamUpdate last_;
 };
 

@@ -131,15 +131,81 @@ TEST(PlanarSlamTest, NanAndOutOfRangeBeamsAreIgnored) {
   }
 }
 
+// A corridor 2 m wide along x with doorways on both sides and an end wall 20 m away; beyond 80° of
+// incidence the laser gets no return (as the twin's), so the side walls are seen only to a few
+// metres ahead, and what lies ahead enters the map as the vehicle advances.
+std::vector<geometry::Segment2D> Corridor() {
+  std::vector<geometry::Segment2D> w = {{{0, -1}, {0, 1}}, {{20, -1}, {20, 1}}};
+  for (double x = 0; x < 20; x += 4) {
+    w.push_back({{x, -1}, {x + 2.5, -1}});
+    w.push_back({{x + 1.5, 1}, {x + 3.5, 1}});
+  }
+  for (double x = 2.5; x < 20; x += 4) {  // the rooms behind the doorways
+    for (const auto& s : testing::Room(x, -4, x + 1.5, -1)) w.push_back(s);
+  }
+  return w;
+}
+
+drivers::RangeScan CorridorScan(const Pose2D& pose, std::mt19937_64* rng) {
+  testing::ScanGeometry g;
+  g.beams = 1081;
+  g.angle_min_rad = -0.75 * M_PI;
+  g.angle_increment_rad = 1.5 * M_PI / 1080;
+  drivers::RangeScan s = testing::Scan(Corridor(), pose, g, 0.015, rng);
+  const double cos_max_incidence = std::cos(80 * M_PI / 180);
+  for (size_t i = 0; i < s.ranges_m.size(); ++i) {
+    const double a =
+        pose.yaw_rad + g.angle_min_rad + static_cast<double>(i) * g.angle_increment_rad;
+    const Eigen::Vector2d p =
+        pose.translation + s.ranges_m[i] * Eigen::Vector2d(std::cos(a), std::sin(a));
+    // Every wall is axis-aligned: one along x is met with cos(incidence) = |sin a|.
+    const bool along_x = std::abs(std::abs(p.y()) - 1) < 0.1 || std::abs(p.y() + 4) < 0.1;
+    if ((along_x ? std::abs(std::sin(a)) : std::abs(std::cos(a))) < cos_max_incidence)
+      s.ranges_m[i] = std::numeric_limits<float>::quiet_NaN();
+  }
+  return s;
+}
+
+TEST(PlanarSlamTest, AlongACorridorTheMotionIsKept) {
+  // Flown straight along the corridor at 0.5 m/s, 40 scans a second, with the vehicle's prior
+  // (the motion with a centimetre's noise): the estimate must neither run ahead nor fall behind.
+  PlanarSlamOptions o;
+  o.particles = 10;
+  PlanarSlam slam(o, 4);
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> n(0, 1);
+  const double step_m = 0.5 / 40;
+  Pose2D truth = P(1, 0, 0), previous = truth;
+  SlamUpdate u;
+  for (int i = 0; truth.translation.x() < 9; ++i) {
+    MotionPrior prior;
+    const double sigma_m = 0.01 + 0.2 * step_m;
+    prior.delta = previous.Inverse() * truth;
+    prior.delta.translation += 0.3 * sigma_m * Eigen::Vector2d(n(rng), n(rng));
+    prior.covariance = Eigen::Vector3d(sigma_m * sigma_m, sigma_m * sigma_m, 5e-5).asDiagonal();
+    u = slam.Update(CorridorScan(truth, &rng), prior);
+    ASSERT_TRUE(u.used) << i;
+    previous = truth;
+    truth.translation.x() += step_m;
+  }
+  const Pose2D expected = P(1, 0, 0).Inverse() * previous;
+  const double travelled_m = expected.translation.x();
+  EXPECT_GT(travelled_m, 7.9);
+  // The twin's flight lost 2 % along its corridor: here less than 0.3 %.
+  EXPECT_NEAR(u.world_T_body.translation.x(), travelled_m, 0.003 * travelled_m);
+  EXPECT_NEAR(u.world_T_body.translation.y(), 0, 0.03);
+}
+
 TEST(PlanarSlamTest, OptionsParseAndRejectUnknownKeys) {
   const YAML::Node good = YAML::Load(
-      "slam: {particles: 12, proposal: imu, matcher: {max_search_deg: 30, "
+      "slam: {particles: 12, proposal: imu, refresh_after_scans: 0, matcher: {max_search_deg: 30, "
       "converged_step_m: 0.002, converged_step_deg: 0.1}}");
   config::YamlChecker c("test.yaml");
   PlanarSlamOptions o;
   ASSERT_TRUE(ParsePlanarSlamOptions(good["slam"], &c, &o)) << c.errors();
   EXPECT_EQ(o.particles, 12);
   EXPECT_EQ(o.proposal, Proposal::kImu);
+  EXPECT_EQ(o.refresh_after_scans, 0);
   EXPECT_NEAR(o.matcher.max_search_rad, M_PI / 6, 1e-12);
   EXPECT_DOUBLE_EQ(o.matcher.converged_step_m, 0.002);
   EXPECT_NEAR(o.matcher.converged_step_rad, 0.1 * M_PI / 180, 1e-12);
