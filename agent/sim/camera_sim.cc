@@ -4,21 +4,14 @@
 #include <array>
 #include <cmath>
 
+#include "shared/geometry/camera_mount.h"
+
 namespace kestrel::agent::sim {
 
 namespace {
 
 constexpr double kDegToRad = M_PI / 180.0;
 constexpr double kPhotonEnergyJ = 6.62607015e-34 * 2.99792458e8 / 550e-9;  // h c / λ at 550 nm
-
-// The head frame (x forward, y left, z up) to the camera frame (x right, y down, z forward).
-Eigen::Matrix3d HeadFromCamera() {
-  Eigen::Matrix3d m;
-  m.col(0) = Eigen::Vector3d(0, -1, 0);
-  m.col(1) = Eigen::Vector3d(0, 0, -1);
-  m.col(2) = Eigen::Vector3d(1, 0, 0);
-  return m;
-}
 
 // A fast generator for the per-pixel noise indices (xorshift64*), seeded per frame from the
 // camera's mt19937_64 so that the sequence stays reproducible.
@@ -192,21 +185,13 @@ size_t CameraFrameRequest::bytes() const {
 
 Eigen::Isometry3d CameraPoseInWorld(const CameraOptions& options, const BodyState& body,
                                     double tilt_rad) {
-  const Eigen::Matrix3d r = body.world_R_body.normalized().toRotationMatrix();
-  // ZYX Euler angles of the body (RotationFromEuler's convention).
-  const double yaw = std::atan2(r(1, 0), r(0, 0));
-  const double pitch = std::asin(std::clamp(-r(2, 0), -1.0, 1.0));
-  const double roll = std::atan2(r(2, 1), r(2, 2));
-  const double lim = options.stabilization_limit_rad;
-  // The head cancels roll and pitch up to its limit; beyond it the camera follows the body.
-  const double residual_roll = roll - std::clamp(roll, -lim, lim);
-  const double residual_pitch = pitch - std::clamp(pitch, -lim, lim);
-  const Eigen::Quaterniond world_R_head = RotationFromEuler(residual_roll, residual_pitch, yaw) *
-                                          Eigen::AngleAxisd(-tilt_rad, Eigen::Vector3d::UnitY());
-  Eigen::Isometry3d world_T_camera = Eigen::Isometry3d::Identity();
-  world_T_camera.linear() = world_R_head.toRotationMatrix() * HeadFromCamera();
-  world_T_camera.translation() = body.position_world + r * options.mount_offset_body_m;
-  return world_T_camera;
+  geometry::CameraMount mount;
+  mount.offset_body_m = options.mount_offset_body_m;
+  mount.stabilization_limit_rad = options.stabilization_limit_rad;
+  Eigen::Isometry3d world_T_body = Eigen::Isometry3d::Identity();
+  world_T_body.linear() = body.world_R_body.normalized().toRotationMatrix();
+  world_T_body.translation() = body.position_world;
+  return geometry::CameraPoseInWorld(mount, world_T_body, tilt_rad);
 }
 
 CameraProfile ProfileOf(const CameraFrameRequest& request) {
