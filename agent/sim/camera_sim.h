@@ -118,8 +118,8 @@ struct CameraMountState {
 };
 
 // Returns world_T_camera for the body state and tilt (geometry::CameraPoseInWorld, which the agent
-// uses too): the head at the mount offset, level (roll and
-// pitch cancelled up to the stabilization limit), heading on the body's yaw, tilted by tilt_rad.
+// uses too): the head at the mount offset, level (roll and pitch cancelled up to the
+// stabilization limit), heading on the body's yaw, tilted by tilt_rad.
 Eigen::Isometry3d CameraPoseInWorld(const CameraOptions& options, const BodyState& body,
                                     double tilt_rad);
 
