@@ -69,7 +69,6 @@ drivers::RangeReading Leddar(drivers::RangeDirection direction, const Eigen::Vec
 
 const Plane kFloor{Eigen::Vector3d::UnitZ(), 0.0};                   // z = 0, seen from above
 const Plane kCeiling{-Eigen::Vector3d::UnitZ(), -21.0};              // z = 21, seen from below
-Plane WallAtX(double x) { return {-Eigen::Vector3d::UnitX(), -x}; }  // seen from x < wall
 // Ground rising toward +x at slope_rad through z = 0 at x = 0 (the hopper's side).
 Plane Slope(double slope_rad) {
   return {Eigen::Vector3d(-std::sin(slope_rad), 0, std::cos(slope_rad)), 0.0};
