@@ -33,12 +33,12 @@ std::string LoadLocalizationOptions(const std::string& path, LocalizationOptions
   }
   LocalizationOptions o = *out;
   const std::string w = "localization";
-  checker.OnlyKeys(
-      l, w,
-      {"slam", "velocity_ekf", "altitude_estimator", "range_surface", "prior_sigma_m",
-       "prior_sigma_per_m", "prior_sigma_deg", "prior_sigma_per_rad", "slam_sigma_m",
-       "slam_sigma_deg", "laser_position_body_m", "range_down_offset_m", "range_up_offset_m",
-       "rest_height_m", "bias_window_samples", "cloud_voxel_m", "cloud_max_points"});
+  checker.OnlyKeys(l, w,
+                   {"slam", "velocity_ekf", "altitude_estimator", "range_surface", "prior_sigma_m",
+                    "prior_sigma_per_m", "prior_sigma_deg", "prior_sigma_per_rad", "slam_sigma_m",
+                    "slam_sigma_deg", "laser_position_body_m", "range_down_offset_m",
+                    "range_up_offset_m", "rest_height_m", "bias_window_samples",
+                    "slope_reference_tau_s", "cloud_voxel_m", "cloud_max_points"});
   if (const YAML::Node s = l["slam"]) ParsePlanarSlamOptions(s, &checker, &o.slam);
   if (const YAML::Node s = l["velocity_ekf"]) ParseVelocityEkfOptions(s, &checker, &o.velocity);
   if (const YAML::Node s = l["altitude_estimator"])

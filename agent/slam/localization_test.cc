@@ -29,6 +29,11 @@ TEST(LocalizationTest, TheShippedConfigLoadsAndABadKeyIsAnError) {
   const std::string offset = LoadLocalizationOptions(
       testing::WriteTempFile("localization:\n  laser_position_body_m: [0.1, 0, 0.1]\n"), &bad);
   EXPECT_NE(offset.find("vertical axis"), std::string::npos) << offset;
+  LocalizationOptions tau;
+  EXPECT_EQ(LoadLocalizationOptions(
+                testing::WriteTempFile("localization:\n  slope_reference_tau_s: 5\n"), &tau),
+            "");
+  EXPECT_DOUBLE_EQ(tau.slope_reference_tau_s, 5);
 }
 
 struct Errors {
