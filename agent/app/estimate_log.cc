@@ -1,25 +1,18 @@
 #include "agent/app/estimate_log.h"
 
 #include <algorithm>
-#include <cerrno>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 
 namespace kestrel::agent::app {
 
-EstimateLog::EstimateLog(const std::string& path) : path_(path), out_(path, std::ios::trunc) {
-  if (!out_) {
-    error_ = "cannot write the estimate log " + path + ": " + std::strerror(errno);
-    return;
-  }
-  ok_ = true;
-  out_ << "time_s,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,roll_rad,pitch_rad,yaw_rad,x_sigma_m,y_sigma_m,"
-          "yaw_sigma_rad,z_sigma_m,state,levels\n";
-}
+EstimateLog::EstimateLog(const std::string& path)
+    : log_(path, "the estimate log",
+           "time_s,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,roll_rad,pitch_rad,yaw_rad,x_sigma_m,y_sigma_m,"
+           "yaw_sigma_rad,z_sigma_m,state,levels") {}
 
 void EstimateLog::Write(const slam::PoseEstimate& e, size_t levels) {
-  if (!ok_) return;
+  if (!log_.ok()) return;
   const Eigen::Vector3d p = e.world_T_body.translation();
   const Eigen::Vector3d& v = e.velocity_world_mps;
   const Eigen::Matrix3d& c = e.planar_covariance;
@@ -31,13 +24,7 @@ void EstimateLog::Write(const slam::PoseEstimate& e, size_t levels) {
       e.yaw_rad, std::sqrt(std::max(0.0, c(0, 0))), std::sqrt(std::max(0.0, c(1, 1))),
       std::sqrt(std::max(0.0, c(2, 2))), std::sqrt(std::max(0.0, e.altitude_variance_m2)),
       slam::LocalizationStateName(e.health.state), levels);
-  out_.write(line, n);
-  ++rows_;
-  if (!out_) {
-    ok_ = false;
-    error_ =
-        "writing the estimate log " + path_ + " failed after " + std::to_string(rows_) + " rows";
-  }
+  log_.WriteRow(line, n);
 }
 
 }  // namespace kestrel::agent::app

@@ -3,9 +3,9 @@
 // the truth log's times, so that its error can be plotted against the twin's truth
 // (FILE.truth.csv) and not only summed up in the report.
 
-#include <fstream>
 #include <string>
 
+#include "agent/sim/csv_log.h"
 #include "agent/slam/localization.h"
 
 namespace kestrel::agent::app {
@@ -18,16 +18,12 @@ class EstimateLog {
   // Appends one row: the estimate and the size of the altitude's levels map.
   void Write(const slam::PoseEstimate& estimate, size_t levels);
 
-  bool ok() const { return ok_; }
-  const std::string& error() const { return error_; }
-  uint64_t rows() const { return rows_; }
+  bool ok() const { return log_.ok(); }
+  const std::string& error() const { return log_.error(); }
+  uint64_t rows() const { return log_.rows(); }
 
  private:
-  std::string path_;
-  std::ofstream out_;
-  bool ok_ = false;
-  std::string error_;
-  uint64_t rows_ = 0;
+  sim::CsvLog log_;
 };
 
 }  // namespace kestrel::agent::app

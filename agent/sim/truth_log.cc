@@ -1,27 +1,18 @@
 #include "agent/sim/truth_log.h"
 
-#include <cerrno>
 #include <cstdio>
-#include <cstring>
 
 namespace kestrel::agent::sim {
 
-TruthLog::TruthLog(const std::string& path) : path_(path), out_(path, std::ios::trunc) {
-  if (!out_) {
-    error_ = "cannot write the truth log " + path + ": " + std::strerror(errno);
-    return;
-  }
-  ok_ = true;
-  out_ << "time_s,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,roll_rad,pitch_rad,yaw_rad,wx_radps,wy_radps,wz_"
-          "radps,"
-          "on_ground,pitch_bias_rad,gyro_bias_x_radps,gyro_bias_y_radps,gyro_bias_z_radps,accel_"
-          "bias_x_mps2,"
-          "accel_bias_y_mps2,accel_bias_z_mps2,range_down_true_m,range_up_true_m,battery_percent,"
-          "contacts\n";
-}
+TruthLog::TruthLog(const std::string& path)
+    : log_(path, "the truth log",
+           "time_s,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,roll_rad,pitch_rad,yaw_rad,wx_radps,wy_radps,"
+           "wz_radps,on_ground,pitch_bias_rad,gyro_bias_x_radps,gyro_bias_y_radps,gyro_bias_z_"
+           "radps,accel_bias_x_mps2,accel_bias_y_mps2,accel_bias_z_mps2,range_down_true_m,range_"
+           "up_true_m,battery_percent,contacts") {}
 
 void TruthLog::Write(const TruthRow& r) {
-  if (!ok_) return;
+  if (!log_.ok()) return;
   char line[640];
   const BodyState& b = r.body;
   const int n = std::snprintf(
@@ -35,12 +26,7 @@ void TruthLog::Write(const TruthRow& r) {
       b.angular_velocity_body.z(), b.on_ground ? 1 : 0, r.pitch_bias_rad, r.gyro_bias_radps.x(),
       r.gyro_bias_radps.y(), r.gyro_bias_radps.z(), r.accel_bias_mps2.x(), r.accel_bias_mps2.y(),
       r.accel_bias_mps2.z(), r.range_down_true_m, r.range_up_true_m, r.battery_percent, r.contacts);
-  out_.write(line, n);
-  ++rows_;
-  if (!out_) {
-    ok_ = false;
-    error_ = "writing the truth log " + path_ + " failed after " + std::to_string(rows_) + " rows";
-  }
+  log_.WriteRow(line, n);
 }
 
 }  // namespace kestrel::agent::sim

@@ -3,10 +3,10 @@
 // scored against it: the true pose, velocity and body rates, and the sensors' hidden truth (the
 // flight controller's pitch bias, the IMU biases, the true up/down ranges), one row per sample.
 
-#include <fstream>
 #include <string>
 
 #include "agent/sim/body_state.h"
+#include "agent/sim/csv_log.h"
 
 namespace kestrel::agent::sim {
 
@@ -29,17 +29,13 @@ class TruthLog {
   // Appends one row.
   void Write(const TruthRow& row);
 
-  bool ok() const { return ok_; }
-  const std::string& error() const { return error_; }
-  const std::string& path() const { return path_; }
-  uint64_t rows() const { return rows_; }
+  bool ok() const { return log_.ok(); }
+  const std::string& error() const { return log_.error(); }
+  const std::string& path() const { return log_.path(); }
+  uint64_t rows() const { return log_.rows(); }
 
  private:
-  std::string path_;
-  std::ofstream out_;
-  bool ok_ = false;
-  std::string error_;
-  uint64_t rows_ = 0;
+  CsvLog log_;
 };
 
 }  // namespace kestrel::agent::sim
