@@ -101,10 +101,12 @@ bool ParsePlanarSlamOptions(const YAML::Node& section, config::YamlChecker* chec
   }
   if (const YAML::Node m = section["matcher"]) {
     const std::string wm = w + ".matcher";
-    checker->OnlyKeys(m, wm,
-                      {"max_search_m", "max_search_deg", "search_step_deg", "refine_only_below_m",
-                       "refine_only_below_deg", "iterations", "converged_step_m",
-                       "converged_step_deg", "residual_sigma", "independent_samples", "min_score"});
+    checker->OnlyKeys(
+        m, wm,
+        {"max_search_m", "max_search_deg", "search_step_deg", "refine_only_below_m",
+         "refine_only_below_deg", "iterations", "converged_step_m", "converged_step_deg",
+         "search_sigma_m", "search_free_penalty", "search_prior_weight", "field_sigma_m",
+         "residual_sigma", "independent_samples", "min_score"});
     ScanMatcherOptions& s = o.matcher;
     checker->NumberIn(m, "max_search_m", wm, 0, 10, &s.max_search_m);
     double d = s.max_search_rad * 180 / M_PI;
@@ -121,6 +123,10 @@ bool ParsePlanarSlamOptions(const YAML::Node& section, config::YamlChecker* chec
     d = s.converged_step_rad * 180 / M_PI;
     if (checker->NumberIn(m, "converged_step_deg", wm, 0, 10, &d))
       s.converged_step_rad = d * M_PI / 180;
+    checker->NumberIn(m, "search_sigma_m", wm, 0, 1, &s.search_sigma_m);
+    checker->NumberIn(m, "search_free_penalty", wm, 0, 10, &s.search_free_penalty);
+    checker->NumberIn(m, "search_prior_weight", wm, 0, 10, &s.search_prior_weight);
+    checker->NumberIn(m, "field_sigma_m", wm, 0.005, 1, &s.field_sigma_m);
     checker->NumberIn(m, "residual_sigma", wm, 0.01, 10, &s.residual_sigma);
     checker->NumberIn(m, "independent_samples", wm, 1, 100000, &s.independent_samples);
     checker->NumberIn(m, "min_score", wm, 0, 1, &s.min_score);
@@ -438,36 +444,47 @@ SlamUpdate PlanarSlam::Update(const drivers::RangeScan& scan, const MotionPrior&
 
   // The correlative search, when the prior leaves a wide window, once on the best particle: the
   // others start from their prediction moved by the same correction, then refine on their own map.
+  // A tight prior is checked on the best particle instead: a match it cannot refine says the prior
+  // is wrong (a clock that lies: the Intel log has a 30° turn stamped 10 ms after the previous
+  // scan; a push), and the widest search decides.
   Pose2D correction;
   bool use_correction = false;
+  MotionPrior used_prior = prior;
   if (options_.proposal == Proposal::kScanMatch && particles_[best_].inserted) {
     const Particle& b = particles_[best_];
+    const ScanMatcherOptions& mo = options_.matcher;
     const Eigen::Matrix3d c = RotateCovariance(prior.covariance, b.pose.yaw_rad);
-    const double window_m =
-        std::min(options_.matcher.max_search_m, 3 * std::sqrt(std::max(c(0, 0), c(1, 1))));
-    const double window_rad = std::min(options_.matcher.max_search_rad, 3 * std::sqrt(c(2, 2)));
-    if (window_m > options_.matcher.refine_only_below_m ||
-        window_rad > options_.matcher.refine_only_below_rad) {
-      const Pose2D predicted = b.pose * prior.delta;
-      ScanMatch m = matcher_.Search(b.grid, points, predicted, window_m, window_rad, &c);
-      // A match on the window's edge, or none, says the motion left the prior's window (a clock
-      // that lies, a push): search the widest window before believing the prior.
+    const double window_m = std::min(mo.max_search_m, 3 * std::sqrt(std::max(c(0, 0), c(1, 1))));
+    const double window_rad = std::min(mo.max_search_rad, 3 * std::sqrt(c(2, 2)));
+    const Pose2D predicted = b.pose * prior.delta;
+    ScanMatch m;
+    bool widen = false;
+    if (window_m > mo.refine_only_below_m || window_rad > mo.refine_only_below_rad) {
+      m = matcher_.Search(b.grid, points, predicted, window_m, window_rad, &c);
+      // A match on the window's edge, or none, says the motion left the prior's window.
       const Eigen::Vector3d d = Difference(m.world_T_body, predicted);
       const bool on_edge = std::max(std::abs(d.x()), std::abs(d.y())) > 0.9 * window_m ||
                            std::abs(d.z()) > 0.9 * window_rad;
-      if ((!m.converged || on_edge) && (window_m < options_.matcher.max_search_m ||
-                                        window_rad < options_.matcher.max_search_rad)) {
-        const double st = options_.matcher.max_search_m / 3,
-                     sr = options_.matcher.max_search_rad / 3;
-        const Eigen::Matrix3d wide_c = Eigen::Vector3d(st * st, st * st, sr * sr).asDiagonal();
-        const ScanMatch wide =
-            matcher_.Search(b.grid, points, predicted, options_.matcher.max_search_m,
-                            options_.matcher.max_search_rad, &wide_c);
-        if (wide.converged && (!m.converged || wide.score > m.score)) m = wide;
-      }
       if (m.converged) {
         correction = predicted.Inverse() * m.world_T_body;
         use_correction = true;
+      }
+      widen = (!m.converged || on_edge) &&
+              (window_m < mo.max_search_m || window_rad < mo.max_search_rad);
+    } else {
+      m = matcher_.Refine(b.grid, refine_points, predicted, predicted, c.inverse());
+      widen = !m.converged;
+    }
+    if (widen) {
+      const double st = mo.max_search_m / 3, sr = mo.max_search_rad / 3;
+      const Eigen::Matrix3d wide_c = Eigen::Vector3d(st * st, st * st, sr * sr).asDiagonal();
+      const ScanMatch wide =
+          matcher_.Search(b.grid, points, predicted, mo.max_search_m, mo.max_search_rad, &wide_c);
+      if (wide.converged && (!m.converged || wide.score > m.score)) {
+        // The prior is disproved: this scan's motion counts as unknown within the widest window.
+        correction = predicted.Inverse() * wide.world_T_body;
+        use_correction = true;
+        used_prior.covariance = wide_c;
       }
     }
   }
@@ -475,7 +492,7 @@ SlamUpdate PlanarSlam::Update(const drivers::RangeScan& scan, const MotionPrior&
   double associated = 0, score_sum = 0;
   std::vector<double> scores(particles_.size());
   for (size_t i = 0; i < particles_.size(); ++i) {
-    associated += UpdateParticle(&particles_[i], lines, refine_points, prior,
+    associated += UpdateParticle(&particles_[i], lines, refine_points, used_prior,
                                  use_correction ? &correction : nullptr, &scores[i]);
     score_sum += scores[i];
   }
