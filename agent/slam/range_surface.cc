@@ -162,9 +162,14 @@ std::optional<SurfaceMeasurement> MeasureSurface(const drivers::RangeReading& re
 }
 
 void GradientWindow::Add(Time time, const Eigen::Vector2d& xy, double value) {
-  while (!samples_.empty() && time - samples_.front().time > window_) samples_.pop_front();
-  samples_.push_back({time, Eigen::Vector3d(xy.x(), xy.y(), value)});
-  Fit();
+  while (!samples_.empty() && time - samples_.front().time > window_) {
+    moments_.Remove(samples_.front().xy, samples_.front().value);
+    samples_.pop_front();
+  }
+  // Emptied, the sums restart from exact zeros: no rounding carried over hours of flight.
+  if (samples_.empty()) moments_ = PlaneMoments();
+  samples_.push_back({time, xy, value});
+  moments_.Add(xy, value);
 }
 
 PlaneGradient FitPlaneGradient(const Eigen::Matrix2d& xy_covariance,
@@ -189,6 +194,13 @@ void PlaneMoments::Add(const Eigen::Vector2d& xy, double value) {
   sum_sq_ += p * p.transpose();
 }
 
+void PlaneMoments::Remove(const Eigen::Vector2d& xy, double value) {
+  const Eigen::Vector3d p(xy.x(), xy.y(), value);
+  n_ -= 1;
+  sum_ -= p;
+  sum_sq_ -= p * p.transpose();
+}
+
 void PlaneMoments::Merge(const PlaneMoments& other) {
   n_ += other.n_;
   sum_ += other.sum_;
@@ -209,26 +221,6 @@ PlaneGradient PlaneMoments::Fit(double min_spread_m) const {
   const Eigen::Vector3d mean = sum_ / n_;
   const Eigen::Matrix3d cov = sum_sq_ / n_ - mean * mean.transpose();
   return FitPlaneGradient(cov.topLeftCorner<2, 2>(), cov.topRightCorner<2, 1>(), min_spread_m);
-}
-
-void GradientWindow::Fit() {
-  gradient_.setZero();
-  observed_ = false;
-  if (samples_.size() < 3) return;
-  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-  for (const Sample& s : samples_) mean += s.point;
-  mean /= static_cast<double>(samples_.size());
-  Eigen::Matrix2d sxx = Eigen::Matrix2d::Zero();
-  Eigen::Vector2d sxv = Eigen::Vector2d::Zero();
-  for (const Sample& s : samples_) {
-    const Eigen::Vector3d d = s.point - mean;
-    sxx += d.head<2>() * d.head<2>().transpose();
-    sxv += d.head<2>() * d.z();
-  }
-  const double n = static_cast<double>(samples_.size());
-  const PlaneGradient fit = FitPlaneGradient(sxx / n, sxv / n, min_spread_m_);
-  gradient_ = fit.gradient;
-  observed_ = fit.observed_directions > 0;
 }
 
 const char* SurfaceVerdictName(SurfaceVerdict verdict) {

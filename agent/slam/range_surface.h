@@ -87,6 +87,8 @@ PlaneGradient FitPlaneGradient(const Eigen::Matrix2d& xy_covariance,
 class PlaneMoments {
  public:
   void Add(const Eigen::Vector2d& xy, double value);
+  // Takes back a point added earlier (a sliding window's oldest).
+  void Remove(const Eigen::Vector2d& xy, double value);
   void Merge(const PlaneMoments& other);
   PlaneGradient Fit(double min_spread_m) const;
   double count() const { return n_; }
@@ -108,23 +110,23 @@ class GradientWindow {
       : window_(Seconds(window_s)), min_spread_m_(min_spread_m) {}
 
   void Add(Time time, const Eigen::Vector2d& xy, double value);
-  // Returns the gradient over the samples kept; observed() tells whether any direction was
-  // spread enough.
-  const Eigen::Vector2d& gradient() const { return gradient_; }
-  bool observed() const { return observed_; }
+  // The gradient over the samples kept (from running moments: a reading adds a footprint of
+  // points, and refitting them all at each would cost the window's size per point).
+  Eigen::Vector2d gradient() const { return moments_.Fit(min_spread_m_).gradient; }
+  // Whether any direction was spread enough.
+  bool observed() const { return moments_.Fit(min_spread_m_).observed_directions > 0; }
 
  private:
   struct Sample {
     Time time{};
-    Eigen::Vector3d point = Eigen::Vector3d::Zero();  // x, y, value
+    Eigen::Vector2d xy = Eigen::Vector2d::Zero();
+    double value = 0;
   };
-  void Fit();
 
   const Duration window_;
   const double min_spread_m_;
   std::deque<Sample> samples_;
-  Eigen::Vector2d gradient_ = Eigen::Vector2d::Zero();
-  bool observed_ = false;
+  PlaneMoments moments_;
 };
 
 // Why a surface may or may not serve as a level.

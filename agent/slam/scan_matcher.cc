@@ -410,7 +410,9 @@ ScanMatch ScanMatcher::Search(const OccupancyGrid& grid,
   Pose2D coarse = initial;
   coarse.yaw_rad = NormalizeAngle(initial.yaw_rad + (best.rotation - n_rot) * step_rad);
   coarse.translation += Eigen::Vector2d(best.dx, best.dy) * res;
-  return Refine(grid, points_body, coarse, coarse, Eigen::Matrix3d::Zero());
+  ScanMatch refined = Refine(grid, points_body, coarse, coarse, Eigen::Matrix3d::Zero());
+  refined.search_score = best.score;
+  return refined;
 }
 
 }  // namespace kestrel::agent::slam

@@ -53,6 +53,7 @@ struct ScanMatch {
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Identity();  // of (x, y, yaw), from the Hessian
   double log_likelihood = 0;  // of the scan at the pose, tempered (for particle weights)
   bool converged = false;
+  double search_score = 0;  // Search only: the correlative score of the chosen lattice pose
 };
 
 class ScanMatcher {
