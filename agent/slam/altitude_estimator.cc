@@ -12,13 +12,18 @@ bool ParseAltitudeEstimatorOptions(const YAML::Node& section, config::YamlChecke
   const std::string w = "altitude_estimator";
   checker->OnlyKeys(
       section, w,
-      {"accel_noise_mps2_per_sqrt_hz", "range_noise_m", "level_search_radius_m",
+      {"accel_noise_mps2_per_sqrt_hz", "accel_bias_random_walk_mps2_per_sqrt_s",
+       "initial_accel_bias_stddev_mps2", "range_noise_m", "level_search_radius_m",
        "level_match_gate_m", "level_match_mahalanobis", "level_verify_spread_m",
        "level_max_slope_deg", "level_unverified_slope_deg", "level_unverified_stddev_m",
        "level_merge_threshold_m", "max_range_delay_s", "initial_altitude_stddev_m",
        "initial_vertical_speed_stddev_mps", "initial_ground_stddev_m"});
   checker->NumberIn(section, "accel_noise_mps2_per_sqrt_hz", w, 1e-6, 10,
                     &o.accel_noise_mps2_per_sqrt_hz);
+  checker->NumberIn(section, "accel_bias_random_walk_mps2_per_sqrt_s", w, 0, 1,
+                    &o.accel_bias_random_walk_mps2_per_sqrt_s);
+  checker->NumberIn(section, "initial_accel_bias_stddev_mps2", w, 0, 10,
+                    &o.initial_accel_bias_stddev_mps2);
   checker->NumberIn(section, "range_noise_m", w, 1e-4, 1, &o.range_noise_m);
   checker->NumberIn(section, "level_search_radius_m", w, 0, 100, &o.level_search_radius_m);
   checker->NumberIn(section, "level_match_gate_m", w, 1e-3, 10, &o.level_match_gate_m);
@@ -103,11 +108,12 @@ bool AltitudeEstimator::Initialize(double z0_m, double vz0_mps, double ground_el
       !xy_world_m.allFinite()) {
     return false;
   }
-  x_ = Eigen::Vector2d(z0_m, vz0_mps);
+  x_ = Eigen::Vector3d(z0_m, vz0_mps, 0);
   sigma_.setZero();
   sigma_(0, 0) = options_.initial_altitude_stddev_m * options_.initial_altitude_stddev_m;
   sigma_(1, 1) =
       options_.initial_vertical_speed_stddev_mps * options_.initial_vertical_speed_stddev_mps;
+  sigma_(2, 2) = options_.initial_accel_bias_stddev_mps2 * options_.initial_accel_bias_stddev_mps2;
   time_ = now;
   az_mps2_ = 0;
   levels_.clear();
@@ -123,14 +129,20 @@ void AltitudeEstimator::Propagate(Time now) {
   const double dt = ToSeconds(now - time_);
   time_ = now;
   if (dt <= 0) return;
-  Eigen::Matrix2d a;
-  a << 1, dt, 0, 1;
-  const Eigen::Vector2d b(0.5 * dt * dt, dt);
+  // The measured acceleration less the bias: z'' = a_z - b.
+  Eigen::Matrix3d a;
+  a << 1, dt, -0.5 * dt * dt, 0, 1, -dt, 0, 0, 1;
+  const Eigen::Vector3d b(0.5 * dt * dt, dt, 0);
   const double q = options_.accel_noise_mps2_per_sqrt_hz * options_.accel_noise_mps2_per_sqrt_hz;
-  Eigen::Matrix2d r;
-  r << dt * dt * dt / 3, dt * dt / 2, dt * dt / 2, dt;
+  const double qb = options_.accel_bias_random_walk_mps2_per_sqrt_s *
+                    options_.accel_bias_random_walk_mps2_per_sqrt_s;
+  Eigen::Matrix3d r = Eigen::Matrix3d::Zero();
+  r(0, 0) = q * dt * dt * dt / 3;
+  r(0, 1) = r(1, 0) = q * dt * dt / 2;
+  r(1, 1) = q * dt;
+  r(2, 2) = qb * dt;
   x_ = a * x_ + b * az_mps2_;
-  sigma_ = a * sigma_ * a.transpose() + q * r;
+  sigma_ = a * sigma_ * a.transpose() + r;
   sigma_ = 0.5 * (sigma_ + sigma_.transpose());
 }
 
@@ -223,9 +235,9 @@ RangeUpdateResult AltitudeEstimator::Update(LevelKind kind, double range_m,
   }
   if (now > time_) Propagate(now);
 
-  // D = [1 -delay]: the altitude at the reading's time under constant speed (the paper's [1 0]
+  // D = [1 -delay 0]: the altitude at the reading's time under constant speed (the paper's [1 0]
   // for a reading taken now).
-  const Eigen::RowVector2d d(1, -delay_s);
+  const Eigen::RowVector3d d(1, -delay_s, 0);
   const double sign = kind == LevelKind::kGround ? -1 : 1;
   const double range_sd =
       std::isfinite(range_stddev_m) && range_stddev_m > 0 ? range_stddev_m : options_.range_noise_m;
@@ -271,10 +283,10 @@ RangeUpdateResult AltitudeEstimator::Update(LevelKind kind, double range_m,
       return result;
     }
     result.status = RangeUpdateStatus::kMatched;
-    const Eigen::Vector2d k = sigma_ * d.transpose() / s;
+    const Eigen::Vector3d k = sigma_ * d.transpose() / s;
     x_ += k * innovation;
     // Joseph form of (I - K D) Sigma, which stays symmetric positive definite under rounding.
-    const Eigen::Matrix2d i_kd = Eigen::Matrix2d::Identity() - k * d;
+    const Eigen::Matrix3d i_kd = Eigen::Matrix3d::Identity() - k * d;
     sigma_ =
         i_kd * sigma_ * i_kd.transpose() + k * (range_var + merged->variance_m2) * k.transpose();
     sigma_ = 0.5 * (sigma_ + sigma_.transpose());

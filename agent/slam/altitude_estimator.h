@@ -21,6 +21,14 @@ struct AltitudeEstimatorOptions {
   // (accelerometer noise, vibration and bias left after calibration), so R = q [dt^3/3 dt^2/2;
   // dt^2/2 dt] with q its square: the paper's R with its three terms tied to one parameter.
   double accel_noise_mps2_per_sqrt_hz = 0.03;
+  // Beyond the paper's (z, v_z): the accelerometer's vertical bias b as a third state, a random
+  // walk of this density (the LIS344ALH's 0.1 mg/√s, sensors/imu_mikrokopter.yaml), starting at 0
+  // with initial_accel_bias_stddev_mps2 (the caller removes the bias measured at rest). The bias
+  // wanders after take-off (by 8 mg over 20 minutes in the twin); uncorrected, it gives the
+  // filter a standing vertical-speed error that follows every slope it is shown. 0 and 0: the
+  // paper's two-state filter.
+  double accel_bias_random_walk_mps2_per_sqrt_s = 0.001;
+  double initial_accel_bias_stddev_mps2 = 0.02;
   // Standard deviation of one vertical range when the caller gives none (MaxBotix EZ4: ~2.5 cm).
   double range_noise_m = 0.025;
   // A level takes part in matching and merging when the vehicle is within this distance of the
@@ -131,7 +139,8 @@ struct RangeUpdateResult {
 };
 
 // The altitude SLAM of the paper's "Altitude estimation" section (after Gronska et al., with an
-// upward sensor): a Kalman filter on (z, v_z) driven by the world vertical acceleration, corrected
+// upward sensor): a Kalman filter on (z, v_z, accelerometer bias) driven by the world vertical
+// acceleration, corrected
 // by down and up ranges against a levels map of ground and ceiling elevations that it builds
 // (matching, mergeLevels, per-level Kalman filters, merging of levels closer than delta_2).
 // z is the elevation of the range sensors' origin in the world frame. Thread-free; time is passed
@@ -178,8 +187,12 @@ class AltitudeEstimator {
   double z_m() const { return x_[0]; }
   // Returns the estimated vertical speed, m/s, up positive.
   double vz_mps() const { return x_[1]; }
+  // Returns the estimated accelerometer bias left after the caller's (world vertical), m/s².
+  double accel_bias_mps2() const { return x_[2]; }
   // Returns the covariance of (z, v_z).
-  const Eigen::Matrix2d& covariance() const { return sigma_; }
+  Eigen::Matrix2d covariance() const { return sigma_.topLeftCorner<2, 2>(); }
+  // Returns the covariance of (z, v_z, bias).
+  const Eigen::Matrix3d& full_covariance() const { return sigma_; }
   // Returns the levels map.
   const std::vector<Level>& levels() const { return levels_; }
   // Returns the level with id, or nullptr.
@@ -204,9 +217,9 @@ class AltitudeEstimator {
   const AltitudeEstimatorOptions options_;
   bool initialized_ = false;
   Time time_{};
-  double az_mps2_ = 0;  // input held until the next Predict()
-  Eigen::Vector2d x_ = Eigen::Vector2d::Zero();
-  Eigen::Matrix2d sigma_ = Eigen::Matrix2d::Zero();
+  double az_mps2_ = 0;                           // input held until the next Predict()
+  Eigen::Vector3d x_ = Eigen::Vector3d::Zero();  // z, v_z, accelerometer bias
+  Eigen::Matrix3d sigma_ = Eigen::Matrix3d::Zero();
   std::vector<Level> levels_;
   int next_level_id_ = 0;
 };

@@ -157,8 +157,7 @@ TEST(AltitudeEstimatorTest, HoverOverFlatGroundConverges) {
   f.accel_bias_mps2 = 0.005;
   AltitudeEstimator est{AltitudeEstimatorOptions{}};
   const FlightLog log = Fly(f, &est, 11);
-  // One reading is 2.5 cm (1 sigma) noisy and the filter has no accelerometer-bias state: it
-  // averages to ~1 cm RMS (measured: rms 1.06 cm, mean 0.5 cm, max 3.2 cm), not 1 cm at every
+  // One reading is 2.5 cm (1 sigma) noisy: the filter averages to ~1 cm RMS, not 1 cm at every
   // sample.
   const auto [rms, mean] = RmsAndMeanError(log, 5);
   EXPECT_LT(rms, 0.012);
@@ -167,6 +166,35 @@ TEST(AltitudeEstimatorTest, HoverOverFlatGroundConverges) {
   EXPECT_EQ(est.levels().size(), 1u);
   for (const auto& r : log.down) EXPECT_EQ(r.status, RangeUpdateStatus::kMatched);
   EXPECT_NEAR(est.vz_mps(), 0, 0.02);
+}
+
+// The accelerometer's bias wanders after the rest calibration (8 mg after 20 minutes in the twin):
+// the bias state learns it from the ranges, where the paper's two-state filter keeps a standing
+// error in the vertical speed, which is what lets a slope pull the altitude along.
+TEST(AltitudeEstimatorTest, AccelerometerBiasIsLearnedFromTheRanges) {
+  Flight f;
+  f.z0_m = 3.0;
+  f.ground_m = Flat;
+  f.duration_s = 120;
+  f.accel_bias_mps2 = 0.08;
+  AltitudeEstimator with_bias{AltitudeEstimatorOptions{}};
+  const FlightLog log = Fly(f, &with_bias, 21);
+  AltitudeEstimatorOptions paper;
+  paper.accel_bias_random_walk_mps2_per_sqrt_s = 0;
+  paper.initial_accel_bias_stddev_mps2 = 0;
+  AltitudeEstimator two_state{paper};
+  const FlightLog paper_log = Fly(f, &two_state, 21);
+  EXPECT_NEAR(with_bias.accel_bias_mps2(), 0.08, 0.01);
+  EXPECT_EQ(two_state.accel_bias_mps2(), 0);
+  const auto [rms, mean] = RmsAndMeanError(log, 60);
+  const auto [paper_rms, paper_mean] = RmsAndMeanError(paper_log, 60);
+  // Measured: bias 0.081; mean error 2.4 cm and vz 0.006 m/s, the paper's 9.6 cm and 0.061 m/s.
+  // What remains was taken into the ground level while the bias was being learned.
+  EXPECT_LT(std::abs(mean), 0.035);
+  EXPECT_GT(std::abs(paper_mean), 2 * std::abs(mean));
+  EXPECT_LT(rms, 0.04);
+  EXPECT_NEAR(with_bias.vz_mps(), 0, 0.015);
+  EXPECT_GT(std::abs(two_state.vz_mps()), 0.04);
 }
 
 TEST(AltitudeEstimatorTest, FlyingOverATableDoesNotMoveTheAltitude) {
@@ -398,11 +426,13 @@ TEST(AltitudeEstimatorOptionsTest, ParsesAndNamesBadKeys) {
   {
     config::YamlChecker checker("altitude.yaml");
     const YAML::Node root =
-        YAML::Load("altitude_estimator:\n  range_noise_m: 0.01\n  level_match_gate_m: 0.2\n");
+        YAML::Load("altitude_estimator:\n  range_noise_m: 0.01\n  level_match_gate_m: 0.2\n"
+                   "  accel_bias_random_walk_mps2_per_sqrt_s: 0\n");
     AltitudeEstimatorOptions o;
     ASSERT_TRUE(ParseAltitudeEstimatorOptions(root["altitude_estimator"], &checker, &o))
         << checker.errors();
     EXPECT_DOUBLE_EQ(o.range_noise_m, 0.01);
+    EXPECT_DOUBLE_EQ(o.accel_bias_random_walk_mps2_per_sqrt_s, 0);
     EXPECT_DOUBLE_EQ(o.level_match_gate_m, 0.2);
     EXPECT_DOUBLE_EQ(o.level_merge_threshold_m, AltitudeEstimatorOptions().level_merge_threshold_m);
   }

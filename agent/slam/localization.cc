@@ -118,14 +118,14 @@ void Localization::AddImu(const drivers::ImuSample& sample, double roll_rad, dou
       vertical_bias_mps2_ += (az - vertical_bias_mps2_) / bias_samples_;
     }
     altitude_.Predict(az - vertical_bias_mps2_, sample.time);
-    // The inertial track the slope is judged against: the accelerometer alone over seconds, held
-    // to the filter's vertical speed only over slope_reference_tau_s, so that a surface the filter
-    // starts to follow still shows its slope.
+    // The inertial track the slope is judged against: the accelerometer alone over seconds (less
+    // the filter's bias), held to the filter's vertical speed only over slope_reference_tau_s, so
+    // that a surface the filter starts to follow still shows its slope.
     if (have_inertial_) {
       const double dt = std::max(0.0, ToSeconds(sample.time - inertial_time_));
-      inertial_vz_mps_ +=
-          (az - vertical_bias_mps2_) * dt + (altitude_.vz_mps() - inertial_vz_mps_) *
-                                                std::min(1.0, dt / options_.slope_reference_tau_s);
+      inertial_vz_mps_ += (az - vertical_bias_mps2_ - altitude_.accel_bias_mps2()) * dt +
+                          (altitude_.vz_mps() - inertial_vz_mps_) *
+                              std::min(1.0, dt / options_.slope_reference_tau_s);
       inertial_z_m_ += inertial_vz_mps_ * dt;
     } else {
       have_inertial_ = true;

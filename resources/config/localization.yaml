@@ -26,3 +26,4 @@ localization:
   velocity_ekf: {}
   altitude_estimator:
     accel_noise_mps2_per_sqrt_hz: 0.03  # the IMU is good (50 µg/√Hz); a looser filter follows a hopper's slope
+    accel_bias_random_walk_mps2_per_sqrt_s: 0.001  # its bias wanders 0.1 mg/√s; 0 here and in initial_accel_bias_stddev_mps2: the paper's (z, v_z) filter
