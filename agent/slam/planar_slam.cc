@@ -6,9 +6,6 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
-#include <cstdio>
-#include <cstdlib>
-#include <fstream>
 
 #include "shared/config/yaml_checker.h"
 
@@ -108,8 +105,8 @@ bool ParsePlanarSlamOptions(const YAML::Node& section, config::YamlChecker* chec
         m, wm,
         {"max_search_m", "max_search_deg", "search_step_deg", "refine_only_below_m",
          "refine_only_below_deg", "iterations", "converged_step_m", "converged_step_deg",
-         "search_sigma_m", "search_free_penalty", "search_prior_weight", "field_sigma_m",
-         "residual_sigma", "independent_samples", "min_score"});
+         "search_sigma_m", "search_free_penalty", "search_normal_bins", "search_prior_weight",
+         "field_sigma_m", "residual_sigma", "independent_samples", "min_score"});
     ScanMatcherOptions& s = o.matcher;
     checker->NumberIn(m, "max_search_m", wm, 0, 10, &s.max_search_m);
     double d = s.max_search_rad * 180 / M_PI;
@@ -128,6 +125,7 @@ bool ParsePlanarSlamOptions(const YAML::Node& section, config::YamlChecker* chec
       s.converged_step_rad = d * M_PI / 180;
     checker->NumberIn(m, "search_sigma_m", wm, 0, 1, &s.search_sigma_m);
     checker->NumberIn(m, "search_free_penalty", wm, 0, 10, &s.search_free_penalty);
+    checker->IntegerIn(m, "search_normal_bins", wm, 0, 180, &s.search_normal_bins);
     checker->NumberIn(m, "search_prior_weight", wm, 0, 10, &s.search_prior_weight);
     checker->NumberIn(m, "field_sigma_m", wm, 0.005, 1, &s.field_sigma_m);
     checker->NumberIn(m, "residual_sigma", wm, 0.01, 10, &s.residual_sigma);
@@ -478,62 +476,6 @@ SlamUpdate PlanarSlam::Update(const drivers::RangeScan& scan, const MotionPrior&
       m = matcher_.Refine(b.grid, refine_points, predicted, predicted, c.inverse());
       widen = !m.converged;
     }
-    // DEBUG-BEGIN
-    static const bool dbg = std::getenv("KESTREL_SLAM_DEBUG") != nullptr;
-    static std::vector<Pose2D> truth;
-    if (dbg && truth.empty() && std::getenv("KESTREL_SLAM_TRUTH")) {
-      std::ifstream f(std::getenv("KESTREL_SLAM_TRUTH"));
-      double x, y, t;
-      while (f >> x >> y >> t) truth.push_back(Pose2D{Eigen::Vector2d(x, y), t});
-    }
-    if (dbg) {
-      const Pose2D dm = predicted.Inverse() * m.world_T_body;
-      std::fprintf(stderr, "S %d win %.2f %.2f conv %d ss %.3f sc %.3f d %.2f %.2f %.1f widen %d",
-                   scans_ - 1, window_m, window_rad, m.converged, m.search_score, m.score,
-                   dm.translation.x(), dm.translation.y(), dm.yaw_rad * 57.3, widen);
-      const size_t idx = static_cast<size_t>(scans_ - 1);
-      static const int anchor = std::getenv("KESTREL_SLAM_ANCHOR") ? std::atoi(std::getenv("KESTREL_SLAM_ANCHOR")) : 0;
-      static Pose2D anchor_pose;
-      if (static_cast<int>(idx) == anchor + 1) anchor_pose = last_.world_T_body * truth[static_cast<size_t>(anchor)].Inverse();
-      if (idx < truth.size() && static_cast<int>(idx) > anchor) {
-        const Pose2D tp = anchor_pose * truth[idx];
-        const Eigen::Vector3d terr = Difference(tp, b.pose * (predicted.Inverse() * m.world_T_body));
-        std::fprintf(stderr, " | err %.2f %.2f %.1f", terr.x(), terr.y(), terr.z() * 57.3);
-        const ScanMatch tm = matcher_.Search(b.grid, points, tp, 0.05, 0.02, nullptr);
-        const Eigen::Vector3d dd = Difference(tp, predicted);
-        const double pen = mo.search_prior_weight * 0.5 * dd.dot(c.inverse() * dd);
-        std::fprintf(stderr, " | truth ss %.3f sc %.3f pen %.3f", tm.search_score, tm.score, pen);
-        const char* dump = std::getenv("KESTREL_SLAM_DUMP");
-        if (dump && std::atoi(dump) == static_cast<int>(idx)) {
-          const int half = std::getenv("KESTREL_SLAM_HALF") ? std::atoi(std::getenv("KESTREL_SLAM_HALF")) : 240;
-          const Eigen::Vector2i c0 = b.grid.CellOf(predicted.translation);
-          std::vector<uint8_t> img(static_cast<size_t>(2 * half) * 2 * half * 3);
-          for (int y = 0; y < 2 * half; ++y)
-            for (int x = 0; x < 2 * half; ++x) {
-              const float pr = b.grid.CellProbability(c0.x() - half + x, c0.y() + half - 1 - y);
-              const uint8_t g = static_cast<uint8_t>(255 * (1 - pr));
-              for (int k = 0; k < 3; ++k) img[(static_cast<size_t>(y) * 2 * half + x) * 3 + k] = g;
-            }
-          auto plot = [&](const Pose2D& pose, int ch) {
-            for (const Eigen::Vector2d& pt : points) {
-              const Eigen::Vector2i cc = b.grid.CellOf(pose * pt);
-              const int x = cc.x() - c0.x() + half, y = c0.y() + half - 1 - cc.y();
-              if (x < 0 || y < 0 || x >= 2 * half || y >= 2 * half) continue;
-              uint8_t* px = &img[(static_cast<size_t>(y) * 2 * half + x) * 3];
-              px[0] = px[1] = px[2] = 0; px[ch] = 255;
-            }
-          };
-          plot(m.world_T_body, 0);
-          plot(tp, 1);
-          std::FILE* f = std::fopen("/tmp/se/dump.ppm", "wb");
-          std::fprintf(f, "P6 %d %d 255\n", 2 * half, 2 * half);
-          std::fwrite(img.data(), 1, img.size(), f);
-          std::fclose(f);
-        }
-      }
-      std::fprintf(stderr, "\n");
-    }
-    // DEBUG-END
     if (widen) {
       const double st = mo.max_search_m / 3, sr = mo.max_search_rad / 3;
       const Eigen::Matrix3d wide_c = Eigen::Vector3d(st * st, st * st, sr * sr).asDiagonal();

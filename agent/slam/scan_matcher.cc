@@ -123,6 +123,50 @@ class EvidencePyramid {
   std::vector<std::vector<float>> levels_;
 };
 
+// The weight of each point in the search's score, summing to 1. With bins > 0, normal-space
+// weighting (Rusinkiewicz & Levoy 2001, "Efficient variants of the ICP algorithm"): the points are
+// binned by the direction of the surface normal (from their neighbours along the scan), and each
+// bin holding a surface gets the same total weight. Along a corridor the side walls give most of
+// the points but say nothing about the motion along it; the few points on the end wall or a door
+// frame do, and unweighted they are drowned by the side walls' small misfits (a map slightly
+// bent, a wall half cleared by grazing beams). Points without a normal keep the plain weight.
+std::vector<float> SearchWeights(const std::vector<Eigen::Vector2d>& points, int bins) {
+  const size_t n = points.size();
+  std::vector<float> w(n, n ? 1.0f / static_cast<float>(n) : 0.f);
+  if (bins <= 0 || n < 3) return w;
+  std::vector<int> bin(n, -1);
+  std::vector<int> count(static_cast<size_t>(bins), 0);
+  for (size_t i = 1; i + 1 < n; ++i) {
+    // A neighbour belongs to the same surface when it is near compared to the range.
+    const double reach = 0.2 * points[i].norm();
+    if ((points[i - 1] - points[i]).norm() > reach || (points[i + 1] - points[i]).norm() > reach)
+      continue;
+    const Eigen::Vector2d t = points[i + 1] - points[i - 1];
+    // The tangent's direction modulo π, in bins centred on 0, π/bins, ...
+    const double a = std::atan2(t.y(), t.x()) / M_PI * bins;  // (−bins, bins]
+    const int b = ((static_cast<int>(std::lround(a)) % bins) + bins) % bins;
+    bin[i] = b;
+    ++count[static_cast<size_t>(b)];
+  }
+  // A bin needs a few points to be a surface rather than clutter.
+  constexpr int kMinBinPoints = 3;
+  int surfaces = 0, binned = 0;
+  for (int c : count) {
+    if (c >= kMinBinPoints) {
+      ++surfaces;
+      binned += c;
+    }
+  }
+  if (surfaces == 0) return w;
+  // The binned points share their plain total weight equally between the surfaces.
+  const double binned_total = static_cast<double>(binned) / static_cast<double>(n);
+  for (size_t i = 0; i < n; ++i) {
+    if (bin[i] < 0 || count[static_cast<size_t>(bin[i])] < kMinBinPoints) continue;
+    w[i] = static_cast<float>(binned_total / surfaces / count[static_cast<size_t>(bin[i])]);
+  }
+  return w;
+}
+
 struct Candidate {
   int rotation = 0;
   int dx = 0, dy = 0;  // cell offset of the translation from the window's centre
@@ -320,7 +364,7 @@ ScanMatch ScanMatcher::Search(const OccupancyGrid& grid,
   if ((region_max.array() <= region_min.array()).any()) return none;
   const EvidencePyramid pyramid(grid, region_min, region_max, levels, blur_cells,
                                 static_cast<float>(options_.search_free_penalty));
-  const float inv_n = 1.0f / static_cast<float>(points_body.size());
+  const std::vector<float> weights = SearchWeights(points_body, options_.search_normal_bins);
   // The prior's cost in score units, a lower bound over the square of 2^level cells at (dx, dy)
   // (the nearest offset to the window's centre, the translation information's smaller
   // eigenvalue): the bound stays an upper bound of the finer candidates' scores.
@@ -354,9 +398,10 @@ ScanMatch ScanMatcher::Search(const OccupancyGrid& grid,
   };
   auto score = [&](int level, int rotation, int dx, int dy) {
     float sum = 0;
-    for (const Eigen::Vector2i& c : rotated[rotation])
-      sum += pyramid.At(level, c.x() + dx, c.y() + dy);
-    return sum * inv_n - penalty(level, rotation, dx, dy);
+    const std::vector<Eigen::Vector2i>& cells = rotated[rotation];
+    for (size_t i = 0; i < cells.size(); ++i)
+      sum += weights[i] * pyramid.At(level, cells[i].x() + dx, cells[i].y() + dy);
+    return sum - penalty(level, rotation, dx, dy);
   };
 
   // Branch and bound: best first at each level, pruning squares whose bound is below the best.

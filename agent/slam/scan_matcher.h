@@ -23,6 +23,11 @@ struct ScanMatcherOptions {
   // A point in free space scores −this × (1 − 2p): a corridor's walls fit a scan shifted along it,
   // but the shifted scan's far wall then lies in space the map saw through.
   double search_free_penalty = 1.0;
+  // Normal-space weighting of the search's score over this many surface directions (0: every point
+  // weighs the same; see SearchWeights in scan_matcher.cc). Off by default: on the Intel log it
+  // moved the failures rather than removing them (docs/slam_eval.md). The search then needs the
+  // points in scan order (neighbours along the scan give the normals).
+  int search_normal_bins = 0;
   // The weight of the motion prior in the search's score (see Search with a prior covariance).
   double search_prior_weight = 0.05;
   // Skip the correlative search when the prior's 3σ is within this (small, IMU-predicted motion).
@@ -53,7 +58,9 @@ struct ScanMatch {
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Identity();  // of (x, y, yaw), from the Hessian
   double log_likelihood = 0;  // of the scan at the pose, tempered (for particle weights)
   bool converged = false;
-  double search_score = 0;  // Search only: the correlative score of the chosen lattice pose
+  // Search only: the correlative score of the lattice pose it chose (weighted, prior cost taken
+  // off), before the refinement; 0 from Refine.
+  double search_score = 0;
 };
 
 class ScanMatcher {

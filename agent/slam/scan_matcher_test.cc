@@ -61,6 +61,41 @@ TEST(ScanMatcherTest, SearchFindsALargeUnknownMotion) {
   EXPECT_GT(m.score, 0.5);
 }
 
+// A corridor 1 m wide along x with its end wall at x = 5, whose side walls the map holds only up to
+// x = 2 (further on, grazing beams cleared them or nothing saw them yet), and a scan taken at
+// x = 1 seeing the side walls up to the end: shifted back, its many side-wall points fit more of
+// the mapped walls than the few end-wall points lose. Normal-space weighting gives the end wall
+// as much say as the side walls together and the true position wins.
+TEST(ScanMatcherTest, NormalSpaceWeightingKeepsTheEndWallOfACorridor) {
+  OccupancyGrid grid{OccupancyGridOptions()};
+  auto hit = [&](const Eigen::Vector2d& p) { grid.InsertRays(p, {p}, {1}); };
+  for (double x = -4; x <= 2.0; x += 0.05) {
+    hit({x, -0.5});
+    hit({x, 0.5});
+  }
+  for (double y = -0.45; y <= 0.451; y += 0.05) hit({5, y});
+  const Pose2D truth = P(1, 0, 0);
+  std::vector<Eigen::Vector2d> world;  // in scan order: right wall, end wall, left wall
+  for (double x = 1.05; x < 4.99; x += 0.05) world.emplace_back(x, -0.5);
+  for (double y = -0.45; y <= 0.451; y += 0.05) world.emplace_back(5, y);
+  for (double x = 4.95; x > 1.04; x -= 0.05) world.emplace_back(x, 0.5);
+  std::vector<Eigen::Vector2d> pts;
+  for (const Eigen::Vector2d& w : world) pts.push_back(truth.Inverse() * w);
+
+  ScanMatcherOptions plain;
+  const ScanMatch drowned = ScanMatcher(plain).Search(grid, pts, P(0, 0, 0), 1.5, 0.2);
+  ASSERT_TRUE(drowned.converged);
+  EXPECT_LT(drowned.world_T_body.translation.x(), 0.5);  // pulled back onto the mapped walls
+
+  ScanMatcherOptions weighted;
+  weighted.search_normal_bins = 8;
+  const ScanMatch m = ScanMatcher(weighted).Search(grid, pts, P(0, 0, 0), 1.5, 0.2);
+  ASSERT_TRUE(m.converged);
+  EXPECT_NEAR(m.world_T_body.translation.x(), 1.0, 0.05);
+  EXPECT_NEAR(m.world_T_body.translation.y(), 0.0, 0.05);
+  EXPECT_NEAR(m.world_T_body.yaw_rad, 0.0, 0.02);
+}
+
 TEST(ScanMatcherTest, RefineConvergesFromAFewCentimetres) {
   std::mt19937_64 rng(4);
   const OccupancyGrid grid = MapFrom(P(0, 0, 0), &rng);
