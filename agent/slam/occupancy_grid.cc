@@ -183,6 +183,28 @@ void OccupancyGrid::Add(const Eigen::Vector2i& cell, float delta,
   }
 }
 
+double OccupancyGrid::FreeGap(const std::vector<Eigen::Vector2d>& ends, size_t k,
+                              const Eigen::Vector2d& ray, double length) const {
+  const double res = options_.resolution_m;
+  if (options_.max_grazing_gap_m <= res || length <= 0) return res;
+  // The surface's direction from the neighbouring returns, when they lie on the same surface
+  // (near compared to the range: a step to another object is no tangent).
+  const double reach = 0.2 * length;
+  const Eigen::Vector2d& p = ends[k];
+  const bool before = k > 0 && ends[k - 1].allFinite() && (ends[k - 1] - p).norm() <= reach;
+  const bool after =
+      k + 1 < ends.size() && ends[k + 1].allFinite() && (ends[k + 1] - p).norm() <= reach;
+  if (!before && !after) return res;
+  const Eigen::Vector2d tangent = (after ? ends[k + 1] : p) - (before ? ends[k - 1] : p);
+  const double t = tangent.norm();
+  if (t <= 0) return res;
+  const double sin_incidence =
+      std::abs(ray.x() * tangent.y() - ray.y() * tangent.x()) / (length * t);
+  // Steeper than 30°, a ray crosses a wall's cell within two cells of its end anyway.
+  if (sin_incidence >= 0.5) return res;
+  return std::clamp(res / std::max(sin_incidence, 1e-3), res, options_.max_grazing_gap_m);
+}
+
 void OccupancyGrid::InsertRays(const Eigen::Vector2d& origin_world,
                                const std::vector<Eigen::Vector2d>& ends_world,
                                const std::vector<uint8_t>& hit) {
@@ -192,13 +214,14 @@ void OccupancyGrid::InsertRays(const Eigen::Vector2d& origin_world,
   for (size_t k = 0; k < ends_world.size(); ++k) {
     if (!ends_world[k].allFinite()) continue;
     const Eigen::Vector2i e = CellOf(ends_world[k]);
-    // Free space ends a cell short of the return: a ray ending just behind a cell boundary would
-    // otherwise clear the cell in front of it, and every wall would sit half a cell too deep.
+    // Free space ends at least a cell short of the return: a ray ending just behind a cell
+    // boundary would otherwise clear the cell in front of it, and every wall would sit half a
+    // cell too deep. At grazing incidence, further (see max_grazing_gap_m).
     const Eigen::Vector2d ray = ends_world[k] - origin_world;
     const double length = ray.norm();
-    const Eigen::Vector2i f = length > options_.resolution_m
-                                  ? CellOf(ends_world[k] - ray * (options_.resolution_m / length))
-                                  : o;
+    const double gap = std::min(length, FreeGap(ends_world, k, ray, length));
+    const Eigen::Vector2i f =
+        length > options_.resolution_m ? CellOf(ends_world[k] - ray * (gap / length)) : o;
     // Bresenham from the origin's cell up to (not including) that cell.
     int x = o.x(), y = o.y();
     const int dx = std::abs(f.x() - x), dy = -std::abs(f.y() - y);

@@ -16,6 +16,14 @@ struct OccupancyGridOptions {
   double hit_log_odds = 1.5;
   double miss_log_odds = -0.4;
   double max_log_odds = 3.5;
+  // A beam that meets a wall at a grazing angle runs along it over its last cells, and clearing
+  // them eats the wall that steeper beams saw (a tube row passed at 1.4 m, a narrow corridor seen
+  // from its end): the wall's evidence moves behind it and the pose estimate toward it. So free
+  // space ends resolution / sin(incidence) short of the return (the incidence from the
+  // neighbouring returns), at most this far (incidences past 80°: there the tangent of a noisy,
+  // sparse far return is little better than a guess; at 0.5 m the along-track estimate in
+  // planar_slam_test's corridor fell 0.3 % behind); 0: always one cell short.
+  double max_grazing_gap_m = 0.3;
 };
 
 class OccupancyGrid {
@@ -27,7 +35,8 @@ class OccupancyGrid {
 
   explicit OccupancyGrid(const OccupancyGridOptions& options);
 
-  // Marks the cells along each ray from origin to a cell short of its end point as free and the
+  // Marks the cells along each ray from origin to short of its end point as free (see
+  // max_grazing_gap_m; ends_world in scan order, so that neighbours give the incidence) and the
   // end cell as occupied (when hit[i]; an end without a return only clears the way).
   void InsertRays(const Eigen::Vector2d& origin_world,
                   const std::vector<Eigen::Vector2d>& ends_world, const std::vector<uint8_t>& hit);
@@ -64,6 +73,9 @@ class OccupancyGrid {
   }
 
  private:
+  // How far short of ends[k] the free space of its ray ends (max_grazing_gap_m).
+  double FreeGap(const std::vector<Eigen::Vector2d>& ends, size_t k, const Eigen::Vector2d& ray,
+                 double length) const;
   struct Tile {
     float log_odds[kTileCells * kTileCells] = {};
     float

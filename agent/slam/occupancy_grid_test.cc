@@ -21,6 +21,44 @@ TEST(OccupancyGridTest, ARayClearsItsWayAndMarksItsEnd) {
   EXPECT_EQ(hi, Eigen::Vector2i(41, 1));
 }
 
+// A vehicle flying along a tube wall 1 m away (crowns at y = 1.045, 7.5 cm pitch, the returns
+// within 2.5 cm of it, as the boiler's lining): each scan's beams far along the wall meet it at a
+// few degrees, and cleared to a cell short of their end they run through the wall's own cells.
+OccupancyGrid FlyAlongAWall(const OccupancyGridOptions& options) {
+  OccupancyGrid g{options};
+  for (double ox = -3; ox <= 3; ox += 0.25) {
+    // A beam each 0.25° (the UTM-30LX), kept at least 5 cm apart (PlanarSlam's point spacing):
+    // far along the wall the returns are sparse and the grazing beams many.
+    std::vector<Eigen::Vector2d> ends;
+    for (double a = 7; a <= 173; a += 0.25) {
+      const double x = ox + 1.0 / std::tan(a * M_PI / 180);
+      const Eigen::Vector2d p(x, 1.02 + 0.025 * std::abs(std::sin(M_PI * x / 0.075)));
+      if (ends.empty() || (p - ends.back()).norm() >= 0.05) ends.push_back(p);
+    }
+    g.InsertRays({ox, 0.02}, ends, std::vector<uint8_t>(ends.size(), 1));
+  }
+  return g;
+}
+
+TEST(OccupancyGridTest, GrazingBeamsDoNotClearTheWallTheyRunAlong) {
+  const OccupancyGrid kept = FlyAlongAWall(OccupancyGridOptions());
+  OccupancyGridOptions one_cell;
+  one_cell.max_grazing_gap_m = 0;
+  const OccupancyGrid eaten = FlyAlongAWall(one_cell);
+  // The wall's cells, out to where the last beams (7° from it) reach it.
+  int wall_cells = 0, kept_cells = 0, eaten_cells = 0;
+  for (double x = -11; x <= 11; x += 0.05) {
+    ++wall_cells;
+    kept_cells += kept.Probability({x, 1.02}) > 0.5;
+    eaten_cells += eaten.Probability({x, 1.02}) > 0.5;
+  }
+  // Measured: 398 of 440 kept, 354 with the one-cell gap (the far ends, where hits are sparse).
+  EXPECT_GE(kept_cells, 0.88 * wall_cells);
+  EXPECT_LT(eaten_cells, kept_cells - 30);
+  // The room in front of the wall is still cleared.
+  for (double x = -5; x <= 5; x += 0.5) EXPECT_LT(kept.Probability({x, 0.5}), 0.4) << x;
+}
+
 TEST(OccupancyGridTest, NegativeCoordinatesAndGrowthKeepWhatWasWritten) {
   OccupancyGrid g{OccupancyGridOptions()};
   g.InsertRays({0, 0}, {{-3, -2}}, {1});

@@ -93,11 +93,14 @@ bool ParsePlanarSlamOptions(const YAML::Node& section, config::YamlChecker* chec
   }
   if (const YAML::Node g = section["grid"]) {
     const std::string wg = w + ".grid";
-    checker->OnlyKeys(g, wg, {"resolution_m", "hit_log_odds", "miss_log_odds", "max_log_odds"});
+    checker->OnlyKeys(
+        g, wg,
+        {"resolution_m", "hit_log_odds", "miss_log_odds", "max_log_odds", "max_grazing_gap_m"});
     checker->NumberIn(g, "resolution_m", wg, 0.005, 1, &o.grid.resolution_m);
     checker->NumberIn(g, "hit_log_odds", wg, 0.01, 10, &o.grid.hit_log_odds);
     checker->NumberIn(g, "miss_log_odds", wg, -10, 0, &o.grid.miss_log_odds);
     checker->NumberIn(g, "max_log_odds", wg, 0.1, 50, &o.grid.max_log_odds);
+    checker->NumberIn(g, "max_grazing_gap_m", wg, 0, 10, &o.grid.max_grazing_gap_m);
   }
   if (const YAML::Node m = section["matcher"]) {
     const std::string wm = w + ".matcher";

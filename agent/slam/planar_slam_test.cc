@@ -200,7 +200,7 @@ TEST(PlanarSlamTest, OptionsParseAndRejectUnknownKeys) {
   const YAML::Node good = YAML::Load(
       "slam: {particles: 12, proposal: imu, refresh_after_scans: 0, matcher: {max_search_deg: 30, "
       "converged_step_m: 0.002, converged_step_deg: 0.1, search_free_penalty: 0.5, "
-      "search_sigma_m: 0.1, search_normal_bins: 8}}");
+      "search_sigma_m: 0.1, search_normal_bins: 8}, grid: {max_grazing_gap_m: 0.5}}");
   config::YamlChecker c("test.yaml");
   PlanarSlamOptions o;
   ASSERT_TRUE(ParsePlanarSlamOptions(good["slam"], &c, &o)) << c.errors();
@@ -212,6 +212,7 @@ TEST(PlanarSlamTest, OptionsParseAndRejectUnknownKeys) {
   EXPECT_NEAR(o.matcher.converged_step_rad, 0.1 * M_PI / 180, 1e-12);
   EXPECT_DOUBLE_EQ(o.matcher.search_free_penalty, 0.5);
   EXPECT_DOUBLE_EQ(o.matcher.search_sigma_m, 0.1);
+  EXPECT_DOUBLE_EQ(o.grid.max_grazing_gap_m, 0.5);
   EXPECT_EQ(o.matcher.search_normal_bins, 8);
   const YAML::Node bad = YAML::Load("slam: {particle: 12}");
   config::YamlChecker c2("test.yaml");
