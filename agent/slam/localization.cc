@@ -194,7 +194,7 @@ void Localization::AddScan(const drivers::RangeScan& scan) {
         options_.prior_sigma_rad + options_.prior_sigma_per_rad * std::abs(prior.delta.yaw_rad);
     prior.covariance = Eigen::Vector3d(st * st, st * st, sr * sr).asDiagonal();
   }
-  const SlamUpdate u = slam_.Update(scan, prior);
+  const SlamUpdate u = slam_.Update(scan, prior, altitude_.initialized() ? altitude_.z_m() : NAN);
   have_scan_ = true;
   last_scan_time_ = scan.time;
   yaw_since_scan_rad_ = 0;

@@ -5,6 +5,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <numeric>
 
 #include "shared/config/yaml_checker.h"
@@ -57,7 +58,8 @@ bool ParsePlanarSlamOptions(const YAML::Node& section, config::YamlChecker* chec
       section, w,
       {"particles", "proposal", "resample_ess_fraction", "insert_distance_m", "insert_angle_deg",
        "point_spacing_m", "refine_max_points", "refresh_after_scans", "degraded_match_score",
-       "degraded_ess_fraction", "lost_after_scans", "lines", "walls", "grid", "matcher"});
+       "degraded_ess_fraction", "lost_after_scans", "layer_height_m", "layer_hysteresis_m", "lines",
+       "walls", "grid", "matcher"});
   checker->IntegerIn(section, "particles", w, 1, 1000, &o.particles);
   std::string proposal = o.proposal == Proposal::kImu ? "imu" : "scan_match";
   if (checker->Choice(section, "proposal", w, {"imu", "scan_match"}, &proposal))
@@ -73,6 +75,8 @@ bool ParsePlanarSlamOptions(const YAML::Node& section, config::YamlChecker* chec
   checker->NumberIn(section, "degraded_match_score", w, 0, 1, &o.degraded_match_score);
   checker->NumberIn(section, "degraded_ess_fraction", w, 0, 1, &o.degraded_ess_fraction);
   checker->IntegerIn(section, "lost_after_scans", w, 1, 100000, &o.lost_after_scans);
+  checker->NumberIn(section, "layer_height_m", w, 0, 1000, &o.layer_height_m);
+  checker->NumberIn(section, "layer_hysteresis_m", w, 0, 100, &o.layer_hysteresis_m);
   if (const YAML::Node l = section["lines"]) ParseLineExtractionOptions(l, checker, &o.lines);
   if (const YAML::Node s = section["walls"]) {
     const std::string ws = w + ".walls";
@@ -153,8 +157,14 @@ struct PlanarSlam::Particle {
   Pose2D pose;
   double log_weight = 0;
   std::vector<WallLandmark> walls;
-  OccupancyGrid grid;
+  OccupancyGrid grid;     // of the current layer
   bool inserted = false;  // the grid holds a scan
+  // The other layers' grids (layer_height_m), parked while the vehicle flies elsewhere.
+  struct ParkedLayer {
+    OccupancyGrid grid;
+    bool inserted = false;
+  };
+  std::map<int, ParkedLayer> parked;
 };
 
 PlanarSlam::PlanarSlam(const PlanarSlamOptions& options, uint64_t seed)
@@ -169,8 +179,37 @@ const OccupancyGrid& PlanarSlam::grid() const { return particles_[best_].grid; }
 
 size_t PlanarSlam::grid_unshared_bytes() const {
   size_t bytes = 0;
-  for (const Particle& p : particles_) bytes += p.grid.unshared_bytes();
+  for (const Particle& p : particles_) {
+    bytes += p.grid.unshared_bytes();
+    for (const auto& [layer, parked] : p.parked) bytes += parked.grid.unshared_bytes();
+  }
   return bytes;
+}
+
+int PlanarSlam::layers() const { return 1 + static_cast<int>(particles_[best_].parked.size()); }
+
+void PlanarSlam::SelectLayer(double altitude_m) {
+  const double h = options_.layer_height_m;
+  if (h <= 0 || !std::isfinite(altitude_m)) return;
+  const int band = static_cast<int>(std::floor(altitude_m / h));
+  if (!have_layer_) {
+    have_layer_ = true;
+    layer_ = band;
+    return;
+  }
+  const double hysteresis = options_.layer_hysteresis_m;
+  if (altitude_m >= layer_ * h - hysteresis && altitude_m < (layer_ + 1) * h + hysteresis) return;
+  for (Particle& k : particles_) {
+    // A copy shares the tiles: parking the current grid costs nothing until one of them writes.
+    Particle::ParkedLayer current{k.grid, k.inserted};
+    if (const auto it = k.parked.find(band); it != k.parked.end()) {
+      k.grid = std::move(it->second.grid);
+      k.inserted = it->second.inserted;
+      k.parked.erase(it);
+    }  // else the new layer starts as the current one's copy
+    k.parked.insert_or_assign(layer_, std::move(current));
+  }
+  layer_ = band;
 }
 
 namespace {
@@ -393,6 +432,12 @@ void PlanarSlam::Estimate(SlamUpdate* out) const {
 }
 
 SlamUpdate PlanarSlam::Update(const drivers::RangeScan& scan, const MotionPrior& prior) {
+  return Update(scan, prior, NAN);
+}
+
+SlamUpdate PlanarSlam::Update(const drivers::RangeScan& scan, const MotionPrior& prior,
+                              double altitude_m) {
+  SelectLayer(altitude_m);
   SlamUpdate out = last_;
   out.resampled = false;
   const std::vector<Eigen::Vector2d> points = ScanPoints(scan, options_.point_spacing_m);

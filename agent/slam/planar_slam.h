@@ -72,6 +72,15 @@ struct PlanarSlamOptions {
   int refresh_after_scans = 10;
   // Health: below these the state is degraded, and lost after lost_after_scans degraded scans.
   double degraded_match_score = 0.35;
+  // Maps by altitude. The plane the laser sweeps changes with height (another floor, a row of
+  // burner throats, the hopper below the boiler's walls), and one 2-D map for all of them is
+  // rewritten at every change and wrong when the vehicle comes back. With layer_height_m > 0 each
+  // particle keeps a grid per band of that height (world altitude, band k = [k h, (k + 1) h)): a
+  // band entered for the first time starts as a copy of the one it was entered from (walls mostly
+  // continue up and down), and the band changes once the altitude is layer_hysteresis_m beyond
+  // the current one. 0: one map (the eval tool's 2-D logs).
+  double layer_height_m = 0;
+  double layer_hysteresis_m = 0.25;
   double degraded_ess_fraction = 0.15;
   int lost_after_scans = 20;
 };
@@ -110,10 +119,13 @@ class PlanarSlam {
   // Incorporates one scan taken after the motion prior (ignored for the first scan, which starts
   // the map at the origin with yaw 0). NaN and out-of-range beams are ignored.
   SlamUpdate Update(const drivers::RangeScan& scan, const MotionPrior& prior);
+  // As above at the laser's altitude altitude_m (world frame), which selects the map layer (see
+  // layer_height_m; NaN keeps the current one).
+  SlamUpdate Update(const drivers::RangeScan& scan, const MotionPrior& prior, double altitude_m);
 
   // The last estimate (identity before the first scan).
   const SlamUpdate& last() const { return last_; }
-  // The best particle's walls and grid, for display and --map-out.
+  // The best particle's walls and grid (of the current layer), for display and --map-out.
   const std::vector<WallLandmark>& walls() const;
   const OccupancyGrid& grid() const;
   const PlanarSlamOptions& options() const { return options_; }
@@ -121,6 +133,9 @@ class PlanarSlam {
   // The bytes of grid tiles each particle holds alone, summed over the particles (memory
   // accounting: tiles shared after resampling are not counted).
   size_t grid_unshared_bytes() const;
+  // The current map layer and how many the particles hold (1 without layers).
+  int layer() const { return layer_; }
+  int layers() const;
 
  private:
   struct Particle;
@@ -130,6 +145,8 @@ class PlanarSlam {
                      const std::vector<Eigen::Vector2d>& refine_points, const MotionPrior& prior,
                      const geometry::Pose2D* correction, double* match_score);
   void Resample();
+  // Switches the particles' grids to the layer of altitude_m (layer_height_m).
+  void SelectLayer(double altitude_m);
   void Estimate(SlamUpdate* out) const;
 
   const PlanarSlamOptions options_;
@@ -137,6 +154,8 @@ class PlanarSlam {
   std::mt19937_64 rng_;
   std::vector<Particle> particles_;
   int best_ = 0;
+  bool have_layer_ = false;
+  int layer_ = 0;
   int scans_ = 0;
   int degraded_scans_ = 0;
   geometry::Pose2D last_insert_;  // the estimate when the grids were last written

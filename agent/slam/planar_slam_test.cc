@@ -196,9 +196,60 @@ TEST(PlanarSlamTest, AlongACorridorTheMotionIsKept) {
   EXPECT_NEAR(u.world_T_body.translation.y(), 0, 0.03);
 }
 
+// Two floors of different plan, one above the other: the vehicle hovers on the lower, climbs to
+// the upper, and comes back down. With a map per altitude band the lower floor's map is still
+// there on return; with one map it was rewritten with the upper floor's walls.
+double ReturnScore(double layer_height_m, int* layers) {
+  PlanarSlamOptions o;
+  o.particles = 5;
+  o.layer_height_m = layer_height_m;
+  PlanarSlam slam(o, 9);
+  std::mt19937_64 rng(10);
+  testing::ScanGeometry g;
+  g.beams = 1081;
+  g.angle_min_rad = -0.75 * M_PI;
+  g.angle_increment_rad = 1.5 * M_PI / 1080;
+  // The same outer walls, other partitions.
+  std::vector<geometry::Segment2D> upper = testing::Room(-3, -2, 7, 5);
+  upper.push_back({{-1, -2}, {-1, 1.5}});
+  upper.push_back({{4.5, 5}, {4.5, 1}});
+  upper.push_back({{1, 1.5}, {3, 1.5}});
+  // Back and forth along 1 m at 2 cm a scan, so that each floor's map is written many times.
+  auto pose_at = [](int i) { return P(0.02 * std::abs((i % 100) - 50), 0, 0); };
+  auto fly = [&](const std::vector<geometry::Segment2D>& world, double altitude_m, int from,
+                 int scans) {
+    SlamUpdate u;
+    for (int i = from; i < from + scans; ++i) {
+      MotionPrior prior;
+      prior.delta = pose_at(i - 1).Inverse() * pose_at(i);
+      prior.covariance = Eigen::Vector3d(1e-4, 1e-4, 1e-5).asDiagonal();
+      u = slam.Update(testing::Scan(world, pose_at(i), g, 0.015, &rng), prior, altitude_m);
+    }
+    return u;
+  };
+  fly(World(), 1.0, 1, 200);
+  fly(upper, 4.0, 201, 200);
+  const SlamUpdate back = fly(World(), 1.0, 401, 1);
+  *layers = slam.layers();
+  return back.health.scan_match_score;
+}
+
+TEST(PlanarSlamTest, EachFloorKeepsItsMap) {
+  int layers = 0, one = 0;
+  const double layered = ReturnScore(1.5, &layers);
+  const double single = ReturnScore(0, &one);
+  EXPECT_EQ(layers, 2);
+  EXPECT_EQ(one, 1);
+  // Measured: 0.878 with a map per band, 0.759 with one (the upper floor's scans cleared the lower
+  // floor's partition).
+  EXPECT_GT(layered, 0.8);
+  EXPECT_GT(layered, single + 0.08);
+}
+
 TEST(PlanarSlamTest, OptionsParseAndRejectUnknownKeys) {
   const YAML::Node good = YAML::Load(
-      "slam: {particles: 12, proposal: imu, refresh_after_scans: 0, matcher: {max_search_deg: 30, "
+      "slam: {particles: 12, proposal: imu, refresh_after_scans: 0, layer_height_m: 2, "
+      "matcher: {max_search_deg: 30, "
       "converged_step_m: 0.002, converged_step_deg: 0.1, search_free_penalty: 0.5, "
       "search_sigma_m: 0.1, search_normal_bins: 8}, grid: {max_grazing_gap_m: 0.5}}");
   config::YamlChecker c("test.yaml");
@@ -207,6 +258,7 @@ TEST(PlanarSlamTest, OptionsParseAndRejectUnknownKeys) {
   EXPECT_EQ(o.particles, 12);
   EXPECT_EQ(o.proposal, Proposal::kImu);
   EXPECT_EQ(o.refresh_after_scans, 0);
+  EXPECT_DOUBLE_EQ(o.layer_height_m, 2);
   EXPECT_NEAR(o.matcher.max_search_rad, M_PI / 6, 1e-12);
   EXPECT_DOUBLE_EQ(o.matcher.converged_step_m, 0.002);
   EXPECT_NEAR(o.matcher.converged_step_rad, 0.1 * M_PI / 180, 1e-12);

@@ -15,6 +15,7 @@ localization:
   slam:
     particles: 10                     # kestrel-slam-bench: about 1.5 ms of CPU a scan; 30 particles about 5 ms
     proposal: scan_match
+    layer_height_m: 1.5               # a map per 1.5 m of altitude: another floor, a burner row, the hopper
     lines:
       split_distance_m: 0.08            # above the 30 mm tube ripple
     walls:
