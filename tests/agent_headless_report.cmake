@@ -28,6 +28,11 @@ foreach(field duration_s collisions min_obstacle_distance_m path_length_m truth_
     message(FATAL_ERROR "report lacks ${field}: ${err}")
   endif()
 endforeach()
+# The SLAM keeps at least the map of the altitude band it started in.
+string(JSON layers ERROR_VARIABLE err GET "${a}" localization map_layers)
+if(err OR layers LESS 1)
+  message(FATAL_ERROR "localization.map_layers is '${layers}' (${err}), expected at least 1")
+endif()
 string(JSON duration GET "${a}" duration_s)
 if(NOT duration EQUAL 20)
   message(FATAL_ERROR "duration_s is ${duration}, expected 20")

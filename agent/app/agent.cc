@@ -335,6 +335,7 @@ RunFigures Agent::figures() const {
   l.cloud_dropped = localization_->cloud_dropped();
   l.levels = localization_->altitude().levels().size();
   l.walls = localization_->slam().walls().size();
+  l.map_layers = localization_->slam().layers();
   f.duration_s = ToSeconds(last_tick_);
   f.contacts = twin_->dynamics().contacts().size();
   f.min_obstacle_distance_m = twin_->dynamics().min_clearance_m();

@@ -49,6 +49,7 @@ struct LocalizationFigures {
   uint64_t cloud_dropped = 0;
   size_t levels = 0;
   size_t walls = 0;
+  int map_layers = 0;  // the SLAM's altitude bands with a map (layer_height_m)
 };
 
 // Figures of a run, for the report.

@@ -46,7 +46,8 @@ std::string RunReportJson(const Agent& agent, const std::string& world_path, uin
                        {"cloud_points", l.cloud_points},
                        {"cloud_dropped", l.cloud_dropped},
                        {"levels", l.levels},
-                       {"walls", l.walls}};
+                       {"walls", l.walls},
+                       {"map_layers", l.map_layers}};
   // The levels map as it ends (a multi-floor flight must end with its floors), and what became
   // of every range reading.
   nlohmann::json levels = nlohmann::json::array();
