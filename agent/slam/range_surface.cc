@@ -270,10 +270,14 @@ SurfaceVerdict LevelJudge::Add(drivers::RangeDirection direction, Time time,
   if (std::tan(m.across_slope_rad) > max_gradient_) return SurfaceVerdict::kSlopedAcrossFan;
   if (clearance_.observed()) {
     if (clearance_.gradient().norm() <= max_gradient_) return SurfaceVerdict::kLevel;
-    // One of the two slopes: the one whose own gradient is clearly the larger (the other's is the
-    // inertial altitude's drift). When neither is, the levels' own uncertainties decide.
-    const double lead = self.window.gradient().norm() - other.window.gradient().norm();
-    return lead > 0.5 * max_gradient_ ? SurfaceVerdict::kSloped : SurfaceVerdict::kLevel;
+    // At least one of the two slopes: the one whose own gradient is clearly the larger (the
+    // other's is the inertial altitude's drift). When neither is, the levels' own uncertainties
+    // decide. But when both look steeper than a level can be, both slope (a hopper under a
+    // sloped roof): the inertial track is good to a few cm/s, and taking the less steep for a
+    // level would pull the altitude along it.
+    const double own = self.window.gradient().norm(), others = other.window.gradient().norm();
+    if (own > max_gradient_ && others > max_gradient_) return SurfaceVerdict::kSloped;
+    return own - others > 0.5 * max_gradient_ ? SurfaceVerdict::kSloped : SurfaceVerdict::kLevel;
   }
   return self.window.gradient().norm() <= max_gradient_ ? SurfaceVerdict::kLevel
                                                         : SurfaceVerdict::kSloped;

@@ -67,8 +67,8 @@ drivers::RangeReading Leddar(drivers::RangeDirection direction, const Eigen::Vec
   return r;
 }
 
-const Plane kFloor{Eigen::Vector3d::UnitZ(), 0.0};                   // z = 0, seen from above
-const Plane kCeiling{-Eigen::Vector3d::UnitZ(), -21.0};              // z = 21, seen from below
+const Plane kFloor{Eigen::Vector3d::UnitZ(), 0.0};       // z = 0, seen from above
+const Plane kCeiling{-Eigen::Vector3d::UnitZ(), -21.0};  // z = 21, seen from below
 // Ground rising toward +x at slope_rad through z = 0 at x = 0 (the hopper's side).
 Plane Slope(double slope_rad) {
   return {Eigen::Vector3d(-std::sin(slope_rad), 0, std::cos(slope_rad)), 0.0};
@@ -253,6 +253,13 @@ TEST(LevelJudgeTest, TheClearanceTellsWhichSurfaceSlopesDespiteADriftingAltitude
   v = FlyAlongX(Slope(50 * kDeg), &kCeiling, 0.5, 0.5, 0.05);
   EXPECT_EQ(v.down, SurfaceVerdict::kSloped);
   EXPECT_EQ(v.up, SurfaceVerdict::kLevel);
+  // Under a roof that slopes too (20° down toward +x through z = 12), neither is a level: the
+  // less steep one is no level for being less steep.
+  const double s = 20 * kDeg;
+  const Plane roof{Eigen::Vector3d(-std::sin(s), 0, -std::cos(s)), -12 * std::cos(s)};
+  v = FlyAlongX(Slope(40 * kDeg), &roof, 0.5, 0.5, 0.02);
+  EXPECT_EQ(v.down, SurfaceVerdict::kSloped);
+  EXPECT_EQ(v.up, SurfaceVerdict::kSloped);
 }
 
 TEST(RangeSurfaceOptionsTest, ParsesAndNamesBadKeys) {
