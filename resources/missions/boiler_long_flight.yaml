@@ -1,0 +1,297 @@
+# About 27 minutes in the boiler: boiler_wall_sweep.yaml's take-off, its sweep and transits flown six
+# times over, then its landing. The long-flight benchmark of issue 4 (memory and drift over a long
+# flight): kestrel-agent --sim boiler --headless --mission resources/missions/boiler_long_flight.yaml
+# --report long.json, under /usr/bin/time -v for the peak memory.
+mission:
+  - {action: take_control}
+  - {action: takeoff, duration_s: 3}
+  - {action: goto, position_m: [3.8, 5.3, 6.5]}
+  - {action: goto, position_m: [3.8, 2.5, 6.5], yaw_deg: -90}
+  - {action: goto, position_m: [1.5, 1.4, 6.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 6.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 8.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 8.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 9.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 9.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 11.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 11.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 12.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 12.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 14.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 14.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 12.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 12.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 11.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 11.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 9.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 9.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 8.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 8.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 6.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 6.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [3.8, 2.5, 6.5], yaw_deg: 90}
+  - {action: goto, position_m: [3.8, 5.3, 6.5], yaw_deg: 90}
+  - {action: goto, position_m: [3.8, 5.3, 6.5]}
+  - {action: goto, position_m: [3.8, 2.5, 6.5], yaw_deg: -90}
+  - {action: goto, position_m: [1.5, 1.4, 6.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 6.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 8.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 8.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 9.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 9.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 11.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 11.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 12.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 12.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 14.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 14.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 12.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 12.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 11.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 11.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 9.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 9.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 8.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 8.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 6.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 6.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [3.8, 2.5, 6.5], yaw_deg: 90}
+  - {action: goto, position_m: [3.8, 5.3, 6.5], yaw_deg: 90}
+  - {action: goto, position_m: [3.8, 5.3, 6.5]}
+  - {action: goto, position_m: [3.8, 2.5, 6.5], yaw_deg: -90}
+  - {action: goto, position_m: [1.5, 1.4, 6.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 6.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 8.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 8.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 9.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 9.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 11.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 11.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 12.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 12.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 14.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 14.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 12.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 12.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 11.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 11.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 9.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 9.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 8.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 8.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 6.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 6.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [3.8, 2.5, 6.5], yaw_deg: 90}
+  - {action: goto, position_m: [3.8, 5.3, 6.5], yaw_deg: 90}
+  - {action: goto, position_m: [3.8, 5.3, 6.5]}
+  - {action: goto, position_m: [3.8, 2.5, 6.5], yaw_deg: -90}
+  - {action: goto, position_m: [1.5, 1.4, 6.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 6.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 8.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 8.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 9.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 9.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 11.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 11.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 12.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 12.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 14.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 14.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 12.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 12.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 11.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 11.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 9.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 9.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 8.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 8.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 6.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 6.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [3.8, 2.5, 6.5], yaw_deg: 90}
+  - {action: goto, position_m: [3.8, 5.3, 6.5], yaw_deg: 90}
+  - {action: goto, position_m: [3.8, 5.3, 6.5]}
+  - {action: goto, position_m: [3.8, 2.5, 6.5], yaw_deg: -90}
+  - {action: goto, position_m: [1.5, 1.4, 6.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 6.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 8.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 8.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 9.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 9.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 11.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 11.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 12.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 12.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 14.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 14.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 12.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 12.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 11.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 11.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 9.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 9.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 8.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 8.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 6.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 6.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [3.8, 2.5, 6.5], yaw_deg: 90}
+  - {action: goto, position_m: [3.8, 5.3, 6.5], yaw_deg: 90}
+  - {action: goto, position_m: [3.8, 5.3, 6.5]}
+  - {action: goto, position_m: [3.8, 2.5, 6.5], yaw_deg: -90}
+  - {action: goto, position_m: [1.5, 1.4, 6.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 6.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 8.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 8.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 9.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 9.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 11.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 11.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 12.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 12.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 14.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 14.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 12.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 12.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 11.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 11.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 9.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 9.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 8.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 8.0], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [1.5, 1.4, 6.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [6.0, 1.4, 6.5], yaw_deg: -90}
+  - {action: hold, duration_s: 4}
+  - {action: goto, position_m: [3.8, 2.5, 6.5], yaw_deg: 90}
+  - {action: goto, position_m: [3.8, 5.3, 6.5], yaw_deg: 90}
+  - {action: goto, position_m: [3.8, 5.3, 5.6]}
+  - {action: land, duration_s: 2}
