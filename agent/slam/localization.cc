@@ -177,7 +177,21 @@ void Localization::AddRange(const drivers::RangeReading& reading, double roll_ra
   ++(r.accepted() ? range_counts_.used : range_counts_.rejected);
 }
 
-void Localization::AddScan(const drivers::RangeScan& scan) {
+drivers::RangeScan LevelScan(const drivers::RangeScan& scan, double roll_rad, double pitch_rad) {
+  drivers::RangeScan level = scan;
+  const Eigen::Matrix3d r = FromEuler(roll_rad, pitch_rad, 0).toRotationMatrix();
+  for (size_t i = 0; i < level.ranges_m.size(); ++i) {
+    float& range = level.ranges_m[i];
+    if (!(range > scan.range_min_m && range < scan.range_max_m)) continue;
+    const double a = scan.angle_min_rad + static_cast<double>(i) * scan.angle_increment_rad;
+    const Eigen::Vector3d d = r * Eigen::Vector3d(std::cos(a), std::sin(a), 0);
+    range = static_cast<float>(range * d.head<2>().norm());
+  }
+  return level;
+}
+
+void Localization::AddScan(const drivers::RangeScan& raw_scan) {
+  const drivers::RangeScan scan = LevelScan(raw_scan, roll_rad_, pitch_rad_);
   MotionPrior prior;
   if (have_scan_) {
     const double dt = std::max(0.0, ToSeconds(scan.time - last_scan_time_));
@@ -217,7 +231,7 @@ void Localization::AddScan(const drivers::RangeScan& scan) {
     velocity_.Predict(scan.time);
     velocity_.Correct(world_T_body, cov, scan.time);
   }
-  AddToCloud(scan, Estimate(scan.time).world_T_body);
+  AddToCloud(raw_scan, Estimate(scan.time).world_T_body);  // placed in 3-D with the attitude
 }
 
 PoseEstimate Localization::Estimate(Time now) const {

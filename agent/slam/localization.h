@@ -54,6 +54,13 @@ struct LocalizationOptions {
 // empty string or every problem with file and line.
 std::string LoadLocalizationOptions(const std::string& path, LocalizationOptions* out);
 
+// The scan brought into the horizontal plane the SLAM maps: the laser sweeps a plane tilted with
+// the vehicle, so a wall d ahead reads d / cos(pitch) (3.8 cm long at 10 m and 5°, as when the
+// vehicle pitches to accelerate along a corridor). Each return's range becomes its horizontal
+// extent under roll_rad and pitch_rad; its bearing, which moves by under 0.06° at 5°, is kept.
+// Beams without a return (outside (range_min, range_max) or not finite) stay as they are.
+drivers::RangeScan LevelScan(const drivers::RangeScan& scan, double roll_rad, double pitch_rad);
+
 // The pose topic: what control, the camera pipeline and telemetry read.
 struct PoseEstimate {
   Time time{};

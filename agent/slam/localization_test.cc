@@ -163,6 +163,25 @@ Errors FlyBoiler(uint64_t seed, int particles, const Setpoint& setpoint = ClimbO
   return e;
 }
 
+TEST(LocalizationTest, ATiltedScanIsLevelled) {
+  // A wall 5 m ahead (x = 5) and one 4 m to the left (y = 4), seen pitched 10° and rolled 6°.
+  drivers::RangeScan s;
+  s.angle_min_rad = 0;
+  s.angle_increment_rad = static_cast<float>(M_PI / 2);
+  s.range_min_m = 0.1f;
+  s.range_max_m = 30;
+  const double pitch = 10 * M_PI / 180, roll = 6 * M_PI / 180;
+  s.ranges_m = {static_cast<float>(5 / std::cos(pitch)), static_cast<float>(4 / std::cos(roll)),
+                30.0f, NAN};
+  const drivers::RangeScan level = LevelScan(s, roll, pitch);
+  EXPECT_NEAR(level.ranges_m[0], 5.0, 1e-3);
+  EXPECT_NEAR(level.ranges_m[1], 4.0, 1e-3);
+  EXPECT_EQ(level.ranges_m[2], 30.0f);  // no return stays no return
+  EXPECT_TRUE(std::isnan(level.ranges_m[3]));
+  // Level, nothing changes.
+  EXPECT_EQ(LevelScan(s, 0, 0).ranges_m[0], s.ranges_m[0]);
+}
+
 TEST(LocalizationTest, TracksTheTruthInTheBoilerWhileClimbingAlongAWall) {
   const Errors e = FlyBoiler(3, 10);
   ASSERT_GT(e.samples, 3000);
