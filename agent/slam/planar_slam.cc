@@ -7,6 +7,7 @@
 #include <cmath>
 #include <map>
 #include <numeric>
+#include <optional>
 
 #include "shared/config/yaml_checker.h"
 
@@ -234,7 +235,7 @@ std::vector<Eigen::Vector2d> ScanPoints(const drivers::RangeScan& scan, double s
 int PlanarSlam::UpdateParticle(Particle* k, const std::vector<LineFeature>& lines_seen,
                                const std::vector<Eigen::Vector2d>& refine_points,
                                const MotionPrior& prior, const Pose2D* correction,
-                               double* match_score) {
+                               const ScanMatch* refined, double* match_score) {
   // Prediction: the particle's pose moved by the prior's increment (the paper's ĝ).
   const Pose2D predicted = k->pose * prior.delta;
   const Eigen::Matrix3d predicted_cov = RotateCovariance(prior.covariance, k->pose.yaw_rad);
@@ -247,8 +248,9 @@ int PlanarSlam::UpdateParticle(Particle* k, const std::vector<LineFeature>& line
   // GMapping's improved proposal: the scan matched against this particle's own grid.
   if (options_.proposal == Proposal::kScanMatch && k->inserted && !refine_points.empty()) {
     const Pose2D start = correction ? predicted * *correction : predicted;
-    const ScanMatch m =
-        matcher_.Refine(k->grid, refine_points, start, predicted, predicted_cov.inverse());
+    const ScanMatch m = refined ? *refined
+                                : matcher_.Refine(k->grid, refine_points, start, predicted,
+                                                  predicted_cov.inverse());
     *match_score = m.score;
     // A young map explains little; the match still beats the bare prediction when it scores higher.
     if (m.converged || m.score > matcher_.Score(k->grid, refine_points, predicted, nullptr)) {
@@ -499,6 +501,9 @@ SlamUpdate PlanarSlam::Update(const drivers::RangeScan& scan, const MotionPrior&
   Pose2D correction;
   bool use_correction = false;
   MotionPrior used_prior = prior;
+  // The best particle's refinement from its prediction, when the tight-prior check made it and
+  // nothing changed the start or the prior since: its own update reuses it.
+  std::optional<ScanMatch> best_refined;
   if (options_.proposal == Proposal::kScanMatch && particles_[best_].inserted) {
     const Particle& b = particles_[best_];
     const ScanMatcherOptions& mo = options_.matcher;
@@ -523,6 +528,7 @@ SlamUpdate PlanarSlam::Update(const drivers::RangeScan& scan, const MotionPrior&
     } else {
       m = matcher_.Refine(b.grid, refine_points, predicted, predicted, c.inverse());
       widen = !m.converged;
+      best_refined = m;
     }
     if (widen) {
       const double st = mo.max_search_m / 3, sr = mo.max_search_rad / 3;
@@ -534,6 +540,7 @@ SlamUpdate PlanarSlam::Update(const drivers::RangeScan& scan, const MotionPrior&
         correction = predicted.Inverse() * wide.world_T_body;
         use_correction = true;
         used_prior.covariance = wide_c;
+        best_refined.reset();
       }
     }
   }
@@ -541,8 +548,10 @@ SlamUpdate PlanarSlam::Update(const drivers::RangeScan& scan, const MotionPrior&
   double associated = 0, score_sum = 0;
   std::vector<double> scores(particles_.size());
   for (size_t i = 0; i < particles_.size(); ++i) {
+    const bool reuse = best_refined && static_cast<int>(i) == best_;
     associated += UpdateParticle(&particles_[i], lines, refine_points, used_prior,
-                                 use_correction ? &correction : nullptr, &scores[i]);
+                                 use_correction ? &correction : nullptr,
+                                 reuse ? &*best_refined : nullptr, &scores[i]);
     score_sum += scores[i];
   }
 

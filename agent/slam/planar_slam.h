@@ -140,10 +140,12 @@ class PlanarSlam {
  private:
   struct Particle;
   // One particle's proposal, sampling, landmark update and weight (the grids are written for all
-  // particles at once, in Update); returns lines associated.
+  // particles at once, in Update); returns lines associated. refined: the particle's scan match
+  // from its prediction, already made (null: made here).
   int UpdateParticle(Particle* particle, const std::vector<LineFeature>& lines,
                      const std::vector<Eigen::Vector2d>& refine_points, const MotionPrior& prior,
-                     const geometry::Pose2D* correction, double* match_score);
+                     const geometry::Pose2D* correction, const ScanMatch* refined,
+                     double* match_score);
   void Resample();
   // Switches the particles' grids to the layer of altitude_m (layer_height_m).
   void SelectLayer(double altitude_m);
