@@ -3,7 +3,8 @@
 # Aravis (C with GLib) stays inside aravis_fake_camera.cc: no header here includes it.
 pkg_check_modules(ARAVIS REQUIRED IMPORTED_TARGET aravis-0.8)
 
-add_library(kestrel_sim_camera STATIC sim/camera_sim.cc sim/aravis_fake_camera.cc)
+add_library(kestrel_sim_camera STATIC sim/camera_sim.cc sim/camera_options.cc sim/pan_tilt_mount.cc
+            sim/aravis_fake_camera.cc)
 target_include_directories(kestrel_sim_camera PUBLIC ${PROJECT_SOURCE_DIR})
 # Public: the agent's camera driver, handed the bridge's ArvCamera, calls Aravis itself.
 target_link_libraries(kestrel_sim_camera PUBLIC kestrel_config kestrel_geometry Eigen3::Eigen PkgConfig::ARAVIS
