@@ -16,9 +16,8 @@ target_include_directories(kestrel_agent_sim PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(kestrel_agent_sim PUBLIC kestrel_sim_world kestrel_sim_vehicle kestrel_sim_sensors
                       kestrel_sim_camera kestrel_sim_ir kestrel_config)
 
-add_library(kestrel_agent_control control/mode_manager.cc control/velocity_controller.cc)
-target_include_directories(kestrel_agent_control PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(kestrel_agent_control PUBLIC kestrel_protocol Eigen3::Eigen)
+include(control/control.cmake)
+include(safety/safety.cmake)
 
 add_library(kestrel_agent_link link/operator_link.cc)
 target_include_directories(kestrel_agent_link PUBLIC ${PROJECT_SOURCE_DIR})
