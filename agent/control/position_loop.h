@@ -78,7 +78,7 @@ class PositionLoop {
   // Clears the integrators and the derivative history.
   void Reset();
 
-  // The corrections' integrals (m/s) and the yaw integral (rad/s).
+  // The corrections' integrals per axis, x, y, z (m/s).
   Eigen::Vector3d integral_mps() const { return {x_.integral(), y_.integral(), z_.integral()}; }
   uint64_t rejected_inputs() const { return rejected_; }
   const PositionLoopOptions& options() const { return options_; }

@@ -33,8 +33,8 @@ struct VelocityReference {
 // 2.2 kg, k1 = 0.5 N·s/m, attitude first order with τ = 0.15 s): the horizontal loop is
 // τ s² + s + g·kp ≈ 0 with g·kp = 2.9 /s (damping 0.75, 4.4 rad/s); the integral is slow (its
 // zero at 0.2 rad/s) as the bias goes to the feed-forward and only drag and slow disturbances are
-// left to it: a faster one overshoots the velocity steps (9 % at twice this gain) and, through the
-// cascade, the position steps.
+// left to it: a faster one overshoots the velocity steps (kp 0.25, ki 0.12: 9 %) and, through
+// the cascade, the position steps (8 %).
 struct VelocityLoopOptions {
   // Horizontal, per axis of the heading frame: rad of tilt per m/s of velocity error, per m/s·s,
   // per m/s².
