@@ -33,3 +33,9 @@ target_link_libraries(kestrel-twin-bench PRIVATE kestrel_agent_core kestrel_test
 add_executable(kestrel-slam-bench bench/slam_bench.cc)
 target_compile_definitions(kestrel-slam-bench PRIVATE KESTREL_SOURCE_DIR_DEFAULT="${PROJECT_SOURCE_DIR}")
 target_link_libraries(kestrel-slam-bench PRIVATE kestrel_slam kestrel_agent_sim kestrel_testing benchmark::benchmark benchmark::benchmark_main)
+
+# kestrel-collision-bench: the collision guard from scan in to alarm out (AddScan of the twin's
+# 1081 beams, Update, Limit, TakeLevelChanges), JSON with --benchmark_format=json. Not part of the
+# test run.
+add_executable(kestrel-collision-bench bench/collision_bench.cc)
+target_link_libraries(kestrel-collision-bench PRIVATE kestrel_agent_safety benchmark::benchmark benchmark::benchmark_main)
