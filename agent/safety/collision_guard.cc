@@ -384,7 +384,6 @@ void CollisionGuard::Update(Time now) {
     has_update_ = true;
     first_update_ = now;
   }
-  last_update_ = now;
   for (int i = 0; i < options_.sectors; ++i) {
     UpdateGuard(i, &guards_[i], now);
     sector_states_[i] = guards_[i].state;

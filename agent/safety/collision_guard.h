@@ -222,7 +222,6 @@ class CollisionGuard {
   Time last_valid_scan_time_{};
   bool has_update_ = false;
   Time first_update_{};
-  Time last_update_{};
 
   std::vector<LevelChange> pending_changes_;
   CollisionCounters counters_;
