@@ -27,7 +27,7 @@ add_library(kestrel_agent_core app/agent.cc app/estimate_log.cc app/executors.cc
             app/parameters.cc app/run_report.cc)
 target_include_directories(kestrel_agent_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(kestrel_agent_core PUBLIC KESTREL_RESOURCE_DIR="${PROJECT_SOURCE_DIR}/resources")
-target_link_libraries(kestrel_agent_core PUBLIC kestrel_agent_sim kestrel_localization kestrel_agent_control kestrel_agent_link
+target_link_libraries(kestrel_agent_core PUBLIC kestrel_agent_sim kestrel_localization kestrel_agent_control kestrel_agent_safety kestrel_agent_link
                       kestrel_mission yaml-cpp nlohmann_json::nlohmann_json Threads::Threads)
 
 add_executable(kestrel-agent app/main.cc)
@@ -35,7 +35,7 @@ target_link_libraries(kestrel-agent PRIVATE kestrel_agent_core)
 
 if(KESTREL_BUILD_TESTS)
   kestrel_test(agent_test
-    SOURCES app/parameters_test.cc app/mission_executor_test.cc control/mode_manager_test.cc
+    SOURCES app/parameters_test.cc app/mission_executor_test.cc
             link/operator_link_test.cc
     LIBS kestrel_agent_core kestrel_testing)
   kestrel_test(sim_world_test

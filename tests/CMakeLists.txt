@@ -39,3 +39,13 @@ target_link_libraries(kestrel-slam-bench PRIVATE kestrel_slam kestrel_agent_sim 
 # test run.
 add_executable(kestrel-collision-bench bench/collision_bench.cc)
 target_link_libraries(kestrel-collision-bench PRIVATE kestrel_agent_safety benchmark::benchmark benchmark::benchmark_main)
+
+# Collision avoidance in the twin (avoidance_twin_test.cc): one ctest entry per scenario, so that
+# they run side by side; each flies KESTREL_AVOIDANCE_SEEDS seeds (5 by default, 50 for the evaluation).
+add_executable(avoidance_twin_test avoidance_twin_test.cc)
+target_link_libraries(avoidance_twin_test PRIVATE kestrel_agent_core kestrel_testing GTest::gtest GTest::gtest_main)
+foreach(scenario HeadOn05 HeadOn10 HeadOn20 Oblique05 Oblique10 Oblique20 Corner10 Banister05 MovingCart05)
+  add_test(NAME avoidance_${scenario} COMMAND avoidance_twin_test --gtest_filter=Twin/AvoidanceTest.*/${scenario})
+  set_tests_properties(avoidance_${scenario} PROPERTIES TIMEOUT 900 LABELS avoidance
+                       ENVIRONMENT "KESTREL_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+endforeach()

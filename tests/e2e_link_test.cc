@@ -147,10 +147,13 @@ TEST_F(EndToEndTest, CuttingTheLinkMakesTheAgentHoldWithinOneSecond) {
     if (agent_->mode() == FlightMode::kHold) held = now_;
   }
   ASSERT_TRUE(held);
-  EXPECT_LE(ToSeconds(*held - cut), 1.0 + 0.02);  // lost_after_s plus a few ticks
-  EXPECT_GE(ToSeconds(*held - cut), 0.9);         // and not before the link is really lost
+  // The failsafe holds once the controller has been silent failsafe.link_hold_after_s (0.75 s),
+  // counted from the last datagram heard (heartbeats at 10 Hz), before the link's LOST at 1 s.
+  EXPECT_LE(ToSeconds(*held - cut), 0.75 + 0.02);
+  EXPECT_GE(ToSeconds(*held - cut), 0.75 - 0.1 - 0.02);
   bool announced = false;
-  for (const auto& r : agent_->operator_link().records()) announced |= r.text.find("lost") != std::string::npos;
+  for (const auto& r : agent_->operator_link().records())
+    announced |= r.text.find("lost") != std::string::npos;
   EXPECT_TRUE(announced);
   // The OCU comes back: it sees the link come up again and the events about the loss (after the
   // statistics window that spans the silence has rolled).
@@ -158,7 +161,8 @@ TEST_F(EndToEndTest, CuttingTheLinkMakesTheAgentHoldWithinOneSecond) {
   Run(2.0);
   EXPECT_EQ(ocu->state(), LinkState::kUp);
   bool told = false;
-  for (const auto& e : ocu->events()) told |= e.text.find("holding position: link to the controlling OCU lost") != std::string::npos;
+  for (const auto& e : ocu->events())
+    told |= e.text.find("failsafe: controlling OCU silent") != std::string::npos;
   EXPECT_TRUE(told);
 }
 
@@ -198,12 +202,14 @@ TEST_F(EndToEndTest, ParametersAreListedAndRangeChecked) {
   Run(0.2);  // the list is larger than one datagram: it arrives fragmented
   EXPECT_EQ(ocu->params().size(), agent::app::AgentParamSpecs().size());
   std::optional<CommandAck> refused, accepted;
-  ocu->SetParam("control.max_speed_mps", 7.0, now_, [&](protocol::RequestOutcome, const CommandAck* a) {
-    if (a) refused = *a;
-  });
-  ocu->SetParam("control.max_speed_mps", 0.7, now_, [&](protocol::RequestOutcome, const CommandAck* a) {
-    if (a) accepted = *a;
-  });
+  ocu->SetParam("control.max_speed_mps", 7.0, now_,
+                [&](protocol::RequestOutcome, const CommandAck* a) {
+                  if (a) refused = *a;
+                });
+  ocu->SetParam("control.max_speed_mps", 0.7, now_,
+                [&](protocol::RequestOutcome, const CommandAck* a) {
+                  if (a) accepted = *a;
+                });
   Run(0.2);
   ASSERT_TRUE(refused && accepted);
   EXPECT_EQ(refused->result, AckResult::kRefused);
@@ -227,7 +233,10 @@ TEST_F(EndToEndTest, AWrongKeyIsRejectedAndCounted) {
   Run(0.5);
   EXPECT_EQ(intruder.state(), LinkState::kConnecting);
   EXPECT_FALSE(agent_->operator_link().controller());
-  EXPECT_GE(agent_->operator_link().endpoint().rejected()[static_cast<int>(protocol::RejectReason::kAuthFailed)], 10u);
+  EXPECT_GE(agent_->operator_link()
+                .endpoint()
+                .rejected()[static_cast<int>(protocol::RejectReason::kAuthFailed)],
+            10u);
   EXPECT_TRUE(agent_->operator_link().endpoint().Peers().empty());
 }
 

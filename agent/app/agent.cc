@@ -18,6 +18,7 @@ std::unique_ptr<Agent> Agent::Create(const AgentSetup& setup, ParamStore params,
   sim::TwinConfig twin_config;
   *error = sim::LoadTwinConfig(setup.twin_config_path, &twin_config);
   if (!error->empty()) return nullptr;
+  twin_config.start_override = setup.start;
   a->twin_ = sim::Twin::Create(setup.world_path, twin_config, setup.seed, error, setup.camera);
   if (!a->twin_) return nullptr;
   if (!setup.truth_log_path.empty()) {
@@ -47,14 +48,30 @@ std::unique_ptr<Agent> Agent::Create(const AgentSetup& setup, ParamStore params,
   ls.yaw_rad = start.yaw_rad;
   ls.z_m = start.position_world.z();
   a->localization_ = std::make_unique<slam::Localization>(lo, ls, setup.seed);
+  a->start_position_m_ = start.position_world;
+  a->start_yaw_rad_ = start.yaw_rad;
+  try {
+    a->guard_ = std::make_unique<safety::CollisionGuard>(a->CollisionOptionsFromParams());
+    a->failsafe_ = std::make_unique<safety::Failsafe>(a->FailsafeOptionsFromParams());
+    control::PositionLoopOptions pl;
+    pl.horizontal_p_per_s = p.Get("control.position_p_per_s");
+    pl.horizontal_brake_mps2 = p.Get("control.brake_mps2");
+    pl.yaw_p_per_s = p.Get("control.yaw_p_per_s");
+    pl.max_yaw_rate_radps = p.Get("control.max_yaw_rate_radps");
+    a->position_loop_ = std::make_unique<control::PositionLoop>(pl);
+    control::VelocityLoopOptions vl;
+    vl.horizontal_p_rad_per_mps = p.Get("control.velocity_p_rad_per_mps");
+    vl.horizontal_i_rad_per_m = p.Get("control.velocity_i_rad_per_m");
+    vl.max_tilt_rad = p.Get("control.max_tilt_rad");
+    vl.max_yaw_rate_radps = p.Get("control.max_yaw_rate_radps");
+    vl.bias_learning_s = p.Get("control.bias_learning_s");
+    a->velocity_loop_ = std::make_unique<control::VelocityLoop>(vl);
+  } catch (const std::invalid_argument& e) {
+    *error = std::string("bad control or safety parameters: ") + e.what();
+    return nullptr;
+  }
   a->modes_ =
       std::make_unique<control::ModeManager>(a->ModeOptionsFromParams(), a->vehicle_state());
-  control::VelocityControllerOptions vc;
-  vc.horizontal_p_per_s = p.Get("control.velocity_p_per_s");
-  vc.horizontal_i_per_s2 = p.Get("control.velocity_i_per_s2");
-  vc.max_tilt_rad = p.Get("control.max_tilt_rad");
-  vc.max_yaw_rate_radps = p.Get("control.max_yaw_rate_radps");
-  a->velocity_controller_ = std::make_unique<control::VelocityController>(vc);
   if (setup.mission) {
     a->mission_ = std::make_unique<MissionExecutor>(
         *setup.mission,
@@ -89,20 +106,27 @@ std::unique_ptr<Agent> Agent::Create(const AgentSetup& setup, ParamStore params,
 }
 
 control::VehicleState Agent::vehicle_state() const {
-  const sim::BodyState& truth = twin_->truth();
-  const drivers::FlightControllerStatus fc = twin_->flight_controller_sim().Status();
+  const drivers::FlightControllerStatus fc = twin_->flight_controller().Status();
   control::VehicleState s;
-  s.time = truth.time;
-  s.position_m = truth.position_world;
-  s.velocity_mps = truth.velocity_world;
+  s.time = last_tick_;
+  if (estimate_.valid) {
+    s.position_m = estimate_.world_T_body.translation();
+    s.velocity_mps = estimate_.velocity_world_mps;
+    s.yaw_rad = estimate_.yaw_rad;
+    s.position_valid = estimate_.health.state != slam::LocalizationState::kLost;
+  } else {
+    // Before the first scan: at rest where the vehicle was put (on hardware, the platform).
+    s.position_m = start_position_m_;
+    s.yaw_rad = start_yaw_rad_;
+  }
   s.roll_rad = fc.roll_rad;
   s.pitch_rad = fc.pitch_rad;
-  // Heading from the truth too, like the position (see vehicle_state() in agent.h).
-  s.yaw_rad = truth.yaw_rad;
   s.yaw_rate_radps = fc.yaw_rate_radps;
   s.battery_v = fc.battery_v;
   s.battery_percent = fc.battery_percent;
-  s.on_ground = truth.on_ground;  // the gear carries the weight (the board's status lags a step)
+  // The board reports the gear contact from its first step on; before it, the agent knows how it
+  // was put down (on hardware: on the platform).
+  s.on_ground = fc.time == Time{0} ? twin_->world().start.landed : fc.on_ground;
   return s;
 }
 
@@ -112,9 +136,38 @@ control::ModeOptions Agent::ModeOptionsFromParams() const {
   m.max_speed_mps = params_.Get("control.max_speed_mps");
   m.max_climb_mps = params_.Get("control.max_climb_mps");
   m.max_yaw_rate_radps = params_.Get("control.max_yaw_rate_radps");
-  m.hold_gain_per_s = params_.Get("control.hold_gain_per_s");
   m.takeoff_altitude_m = params_.Get("control.takeoff_altitude_m");
+  m.goto_tolerance_m = params_.Get("control.goto_tolerance_m");
+  m.return_speed_mps = params_.Get("control.return_speed_mps");
   return m;
+}
+
+safety::CollisionOptions Agent::CollisionOptionsFromParams() const {
+  safety::CollisionOptions c;
+  c.sectors = params_.GetInt("collision.sectors");
+  c.ttc_max_s = params_.Get("collision.ttc_max_s");
+  c.thrust_od_mps = params_.Get("collision.thrust_od_mps");
+  c.d_min_m = params_.Get("collision.d_min_m");
+  c.warning_clearance_m = 2 * c.d_min_m;
+  c.warning_ttc_s = c.ttc_max_s / 2;
+  c.danger_ttc_s = std::min(c.danger_ttc_s, c.warning_ttc_s);
+  c.braking_decel_mps2 = params_.Get("collision.braking_decel_mps2");
+  c.hull_half_size_m += Eigen::Vector3d::Constant(params_.Get("collision.hull_margin_m"));
+  c.response_time_s = params_.Get("collision.response_time_s");
+  c.blind_max_speed_mps = params_.Get("collision.blind_max_speed_mps");
+  return c;
+}
+
+safety::FailsafeOptions Agent::FailsafeOptionsFromParams() const {
+  safety::FailsafeOptions f;
+  f.link_hold_after_s = params_.Get("failsafe.link_hold_after_s");
+  f.link_action_after_s = params_.Get("failsafe.link_action_after_s");
+  f.link_lost_return = params_.GetInt("failsafe.link_lost_return") == 1;
+  f.battery_low_percent = params_.Get("failsafe.battery_low_percent");
+  f.battery_critical_percent = params_.Get("failsafe.battery_critical_percent");
+  f.battery_critical_return = params_.GetInt("failsafe.battery_critical_return") == 1;
+  f.localization_lost_after_s = params_.Get("failsafe.localization_lost_after_s");
+  return f;
 }
 
 void Agent::ServiceLink(Time now) {
@@ -159,14 +212,55 @@ void Agent::Tick(Time now) {
     run_error_ = estimate_log_->error();
     setup_.log(run_error_);
   }
+  ReadSensors(now);
+  estimate_ = localization_->Estimate(now);
+  guard_->Update(now);
   const control::VehicleState state = vehicle_state();
+  RunFailsafes(state, now);
   if (mission_) RunMission(state, now);
   const control::Setpoint sp = modes_->Update(state, now);
-  twin_->flight_controller().Command(
-      velocity_controller_->Update(sp.velocity_mps_world, sp.yaw_rate_radps, state.velocity_mps,
-                                   state.yaw_rad, twin_->flight_controller().Status(), dt_s));
+  twin_->flight_controller().Command(Fly(sp, state, now, dt_s));
   ForwardModeEvents(now);
-  ReadSensors(now);
+  bool alarm_rose = false;
+  const protocol::FlightMode mode = modes_->mode();
+  const bool near_ground_by_choice = mode == protocol::FlightMode::kLanded ||
+                                     mode == protocol::FlightMode::kTakingOff ||
+                                     mode == protocol::FlightMode::kLanding;
+  for (const safety::LevelChange& change : guard_->TakeLevelChanges()) {
+    // The floor is no danger on the way down or up, nor anything while the motors are off.
+    if (mode == protocol::FlightMode::kLanded) continue;
+    if (change.guard == safety::kDownGuard && near_ground_by_choice) continue;
+    alarm_rose = true;
+    const auto level = static_cast<protocol::AlarmLevel>(change.level);
+    alarm_records_.push_back({now, change.guard, level});
+    if (level < protocol::AlarmLevel::kWarning) continue;
+    // Warnings and dangers also go to the event log, at most once a second per guard.
+    const size_t slot = static_cast<size_t>(
+        change.guard < 0 ? guard_->sectors().size() - 1 - change.guard : change.guard);
+    if (last_alarm_event_.size() <= slot) last_alarm_event_.resize(slot + 1, Time{-1'000'000'000});
+    if (now - last_alarm_event_[slot] < Seconds(1.0)) continue;
+    last_alarm_event_[slot] = now;
+    const safety::SectorState& g = change.guard == safety::kUpGuard ? guard_->up()
+                                   : change.guard == safety::kDownGuard
+                                       ? guard_->down()
+                                       : guard_->sectors()[change.guard];
+    char text[160];
+    const std::string where =
+        change.guard == safety::kUpGuard ? "above"
+        : change.guard == safety::kDownGuard
+            ? "below"
+            : "sector " + std::to_string(change.guard + 1) + " (" +
+                  std::to_string(static_cast<int>(std::lround(g.direction_rad * 180 / M_PI))) +
+                  "°)";
+    std::snprintf(text, sizeof text, "collision %s %s: %.2f m, time to collision %s",
+                  protocol::ToString(level), where.c_str(), g.clearance_m,
+                  std::isfinite(g.ttc_s) ? (std::to_string(g.ttc_s).substr(0, 4) + " s").c_str()
+                                         : "none (not closing)");
+    link_->SendEvent(level == protocol::AlarmLevel::kDanger ? protocol::Severity::kCritical
+                                                            : protocol::Severity::kWarning,
+                     text, now);
+  }
+  PublishCollision(now, alarm_rose);
   CompareWithTruth(now);
   if (now >= next_telemetry_) {
     PublishTelemetry(now);
@@ -174,7 +268,121 @@ void Agent::Tick(Time now) {
   }
 }
 
+drivers::AttitudeCommand Agent::Fly(const control::Setpoint& sp, const control::VehicleState& state,
+                                    Time now, double dt_s) {
+  control::VelocityReference ref;
+  const bool position_kind = sp.kind == control::Setpoint::Kind::kPosition;
+  if (position_kind != was_position_kind_) position_loop_->Reset();  // no stale integral or history
+  was_position_kind_ = position_kind;
+  if (position_kind) {
+    control::PositionTarget target;
+    target.position_world_m = sp.position_m;
+    target.feed_forward_velocity_world_mps = sp.velocity_mps_world;
+    target.yaw_rad = sp.yaw_rad;
+    ref = position_loop_->Update(target, state, dt_s, sp.max_speed_mps, sp.max_climb_mps);
+    if (!std::isnan(sp.climb_mps)) ref.velocity_world_mps.z() = sp.climb_mps;
+  } else {
+    ref.velocity_world_mps = sp.velocity_mps_world;
+    ref.yaw_rate_radps = sp.yaw_rate_radps;
+    if (!std::isnan(sp.hold_altitude_m)) {
+      ref.velocity_world_mps.z() = control::PositionLoop::ShapedSpeed(
+          sp.hold_altitude_m - state.position_m.z(), params_.Get("control.position_p_per_s"),
+          params_.Get("control.brake_mps2"), sp.max_climb_mps);
+    }
+  }
+  last_limit_ = safety::LimitResult{};
+  if (sp.kind != control::Setpoint::Kind::kMotorsOff) {
+    // The guard works in the levelled body frame, from the raw scan: it holds even while the
+    // localization is lost.
+    const double c = std::cos(state.yaw_rad), s = std::sin(state.yaw_rad);
+    const Eigen::Vector3d& w = ref.velocity_world_mps;
+    Eigen::Vector3d body(c * w.x() + s * w.y(), -s * w.x() + c * w.y(), w.z());
+    if (params_.GetInt("collision.mode") == 1) body.head<2>() += guard_->RepulsionBody();
+    // Its own velocity: the estimate's while the localization holds, else what it was told.
+    const Eigen::Vector3d& v = state.position_valid ? state.velocity_mps : last_velocity_command_;
+    const Eigen::Vector2d own(c * v.x() + s * v.y(), -s * v.x() + c * v.y());
+    last_limit_ = guard_->Limit(body, now, sp.floor_allowed, own);
+    if (last_limit_.limited) ++limited_ticks_;
+    const Eigen::Vector3d& b = last_limit_.velocity_body_mps;
+    ref.velocity_world_mps = {c * b.x() - s * b.y(), s * b.x() + c * b.y(), b.z()};
+  }
+  last_velocity_command_ = ref.velocity_world_mps;
+  return velocity_loop_->Update(ref, state, twin_->flight_controller().Status(), dt_s);
+}
+
+void Agent::RunFailsafes(const control::VehicleState& state, Time now) {
+  safety::FailsafeInputs in;
+  in.now = now;
+  in.airborne = modes_->mode() != protocol::FlightMode::kLanded;
+  in.controller_present = link_->controller().has_value();
+  in.controller_silent_s = link_->controller_silent_s(now);
+  in.battery_percent = state.battery_percent;
+  in.localization_lost =
+      estimate_.valid && estimate_.health.state == slam::LocalizationState::kLost;
+  in.scan_hold_required = guard_->HoldRequired(now);
+  const safety::FailsafeAction action = failsafe_->Update(in);
+  const std::string why = protocol::ToString(failsafe_->state());
+  switch (action) {
+    case safety::FailsafeAction::kNone:
+      break;
+    case safety::FailsafeAction::kHold:
+      modes_->Hold(state, why);
+      break;
+    case safety::FailsafeAction::kLand:
+      modes_->Land(state, why);
+      break;
+    case safety::FailsafeAction::kReturn: {
+      const std::string refusal = modes_->ReturnHome(state, why);
+      if (!refusal.empty()) {
+        failsafe_->ReturnRefused(refusal, now);
+        modes_->Land(state, refusal);
+      }
+      break;
+    }
+  }
+  for (const safety::FailsafeEvent& e : failsafe_->TakeEvents())
+    link_->SendEvent(e.severity, e.text, now);
+}
+
+void Agent::PublishCollision(Time now, bool alarm_rose) {
+  // At once when an alarm rose (the operator hears of it with the scan that raised it), else at
+  // the telemetry rate.
+  if (!alarm_rose && now < next_telemetry_) return;
+  link_->Broadcast(CollisionStatusMessage(), now);
+}
+
+protocol::CollisionStatus Agent::CollisionStatusMessage() const {
+  protocol::CollisionStatus m;
+  m.time_us = ToMicros(last_tick_);
+  m.scan_id = last_scan_id_;
+  m.avoid = params_.GetInt("collision.mode") == 1 ? 1 : 0;
+  m.limiting = last_limit_.limited ? 1 : 0;
+  m.level = static_cast<protocol::AlarmLevel>(guard_->MaxLevel());
+  const Eigen::Vector2d push = guard_->RepulsionBody();
+  m.repulsion_mps[0] = static_cast<float>(push.x());
+  m.repulsion_mps[1] = static_cast<float>(push.y());
+  const double width = guard_->options().span_deg * M_PI / 180 / guard_->options().sectors;
+  auto add = [&m](protocol::GuardKind kind, const safety::SectorState& g, double w) {
+    protocol::GuardState s;
+    s.kind = kind;
+    s.center_rad = static_cast<float>(g.direction_rad);
+    s.width_rad = static_cast<float>(w);
+    s.clearance_m = std::isfinite(g.clearance_m) ? static_cast<float>(g.clearance_m) : -1.0f;
+    s.closing_speed_mps = static_cast<float>(-g.v_rho_mps);
+    s.ttc_s = std::isfinite(g.ttc_s) ? static_cast<float>(g.ttc_s) : -1.0f;
+    s.level = static_cast<protocol::AlarmLevel>(g.level);
+    s.stale = g.stale ? 1 : 0;
+    m.guards.push_back(s);
+  };
+  for (const safety::SectorState& g : guard_->sectors())
+    add(protocol::GuardKind::kLaserSector, g, width);
+  add(protocol::GuardKind::kUp, guard_->up(), 0);
+  add(protocol::GuardKind::kDown, guard_->down(), 0);
+  return m;
+}
+
 void Agent::RunMission(const control::VehicleState& state, Time now) {
+  // The mission flies like an operator: a command a failsafe refuses ends it.
   if (mission_->finished()) return;
   if (std::optional<protocol::Command> c =
           mission_->Tick(now, state.position_m, state.yaw_rad, modes_->mode())) {
@@ -193,10 +401,14 @@ void Agent::ReadSensors(Time now) {
   for (drivers::RangeSensor* sensor : {&twin_->range_down(), &twin_->range_up()}) {
     while (std::optional<drivers::RangeReading> r = sensor->TakeReading()) {
       localization_->AddRange(*r, fc.roll_rad, fc.pitch_rad);
+      ReportGuardInput(guard_->AddRange(*r), now);
       ++range_readings_;
     }
   }
   while (std::optional<drivers::RangeScan> scan = twin_->laser().TakeScan()) {
+    // The guard first: it must not wait for the SLAM.
+    ReportGuardInput(guard_->AddScan(*scan), now);
+    last_scan_id_ = scan->scan_id;
     localization_->AddScan(*scan);
     PublishScan(*scan, now);
   }
@@ -217,8 +429,17 @@ void Agent::ReadSensors(Time now) {
   }
 }
 
+void Agent::ReportGuardInput(const std::string& problem, Time now) {
+  // A bad or empty scan is the operator's business (it blinds the guard), but once per kind of
+  // problem, not 40 times a second.
+  if (problem == last_guard_error_) return;
+  last_guard_error_ = problem;
+  if (!problem.empty())
+    link_->SendEvent(protocol::Severity::kWarning, "collision guard: " + problem, now);
+}
+
 void Agent::CompareWithTruth(Time now) {
-  const slam::PoseEstimate e = localization_->Estimate(now);
+  const slam::PoseEstimate& e = estimate_;
   if (estimate_log_ && now >= next_estimate_row_) {
     estimate_log_->Write(e, localization_->altitude().levels().size());
     next_estimate_row_ = now + estimate_log_period_;
@@ -274,10 +495,11 @@ void Agent::PublishTelemetry(Time now) {
   t.battery_v = static_cast<float>(s.battery_v);
   t.battery_percent = static_cast<float>(s.battery_percent);
   t.last_command_time_us = ToMicros(modes_->last_command_time());
+  t.failsafe = failsafe_->state();
   ++telemetry_messages_;
   link_->Broadcast(t, now);
   // The localization's health beside it, so that the operator sees a degraded estimate.
-  const slam::PoseEstimate e = localization_->Estimate(now);
+  const slam::PoseEstimate& e = estimate_;
   protocol::LocalizationStatus l;
   l.time_us = ToMicros(now);
   l.state = static_cast<protocol::LocalizationState>(e.health.state);
@@ -302,13 +524,21 @@ void Agent::ForwardModeEvents(Time now) {
 }
 
 std::string Agent::ExecuteCommand(const protocol::Command& command, Time now) {
+  const std::string refusal = failsafe_->RefusalFor(command.type);
+  if (!refusal.empty()) return refusal;
   return modes_->HandleCommand(command, vehicle_state(), now);
 }
 
 std::string Agent::SetParam(const std::string& name, double value) {
   const std::string problem = params_.Set(name, value);
-  if (problem.empty()) modes_->SetOptions(ModeOptionsFromParams());
-  return problem;
+  if (!problem.empty()) return problem;
+  modes_->SetOptions(ModeOptionsFromParams());
+  failsafe_->SetOptions(FailsafeOptionsFromParams());
+  if (name.rfind("collision.", 0) == 0 && name != "collision.mode") {
+    // The guard keeps a const copy of its options: a new guard, fed from the next scan on.
+    guard_ = std::make_unique<safety::CollisionGuard>(CollisionOptionsFromParams());
+  }
+  return "";
 }
 
 std::vector<protocol::ParamInfo> Agent::DescribeParams(const std::string& name) {
@@ -316,9 +546,12 @@ std::vector<protocol::ParamInfo> Agent::DescribeParams(const std::string& name) 
 }
 
 void Agent::OnControllerLost(Time now) {
+  // The failsafe has held since the controller went silent (failsafe.link_hold_after_s); the
+  // link's LOST comes later and changes nothing here.
   (void)now;
-  modes_->Hold(vehicle_state(), "link to the controlling OCU lost");
 }
+
+void Agent::OnControlTaken(Time now) { failsafe_->OnControlTaken(now); }
 
 RunFigures Agent::figures() const {
   RunFigures f;
@@ -338,6 +571,10 @@ RunFigures Agent::figures() const {
   l.map_layers = localization_->slam().layers();
   f.duration_s = ToSeconds(last_tick_);
   f.contacts = twin_->dynamics().contacts().size();
+  f.collision_alarms = alarm_records_.size();
+  f.velocity_limited_ticks = limited_ticks_;
+  f.pitch_bias_estimate_rad = velocity_loop_->pitch_bias_estimate_rad();
+  f.pitch_bias_truth_rad = twin_->flight_controller_sim().pitch_bias_rad();
   f.min_obstacle_distance_m = twin_->dynamics().min_clearance_m();
   f.path_length_m = twin_->dynamics().path_length_m();
   f.scans = scans_;

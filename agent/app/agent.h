@@ -1,7 +1,9 @@
 #pragma once
-// The agent: the link to the OCUs, the flight modes, the velocity controller and the drivers (here
-// the digital twin's), stepped on one schedule. Time comes from the executor; the agent never reads
-// a clock, so the same world and seed give the same run.
+// The agent: the link to the OCUs, the localization, the collision guard, the failsafes, the flight
+// modes, the control loops and the drivers (here the digital twin's), stepped on one schedule.
+// Control flies on the localization's estimate, never on the twin's truth (which only scores it).
+// Time comes from the executor; the agent never reads a clock, so the same world and seed give the
+// same run.
 
 #include <memory>
 #include <optional>
@@ -11,8 +13,11 @@
 #include "agent/app/mission_executor.h"
 #include "agent/app/parameters.h"
 #include "agent/control/mode_manager.h"
-#include "agent/control/velocity_controller.h"
+#include "agent/control/position_loop.h"
+#include "agent/control/velocity_loop.h"
 #include "agent/link/operator_link.h"
+#include "agent/safety/collision_guard.h"
+#include "agent/safety/failsafe.h"
 #include "agent/sim/twin.h"
 #include "agent/slam/localization.h"
 #include "shared/protocol/udp_socket.h"
@@ -28,6 +33,7 @@ struct AgentSetup {
   std::string truth_log_path;     // where the twin writes its ground truth; empty: nowhere
   std::string estimate_log_path;  // where the localization's estimate goes; empty: nowhere
   std::optional<mission::Mission> mission;  // flown without an OCU when set
+  std::optional<sim::StartPose> start;      // where the vehicle starts instead of the world's start
   bool camera = false;  // serve the twin's camera through Aravis ("Fake_1") for a camera pipeline
   uint64_t seed = 1;
   bool serve_link = true;  // false: no socket (headless runs)
@@ -57,6 +63,10 @@ struct RunFigures {
   double duration_s = 0;
   size_t contacts = 0;
   double min_obstacle_distance_m = 0;
+  uint64_t collision_alarms = 0;        // alarm level rises sent to the OCUs
+  uint64_t velocity_limited_ticks = 0;  // control ticks whose velocity the guard cut
+  double pitch_bias_estimate_rad = 0;   // learned after takeoff (the twin's truth beside it)
+  double pitch_bias_truth_rad = 0;
   double path_length_m = 0;
   uint64_t scans = 0;
   uint64_t imu_samples = 0;
@@ -86,14 +96,26 @@ class Agent : public link::OperatorHandler {
   // The socket, when serving the link (for the executor to wait on).
   const protocol::UdpSocket* socket() const { return socket_.get(); }
 
-  // What control works from: still the twin's true position, velocity and heading with the flight
-  // controller's attitude and battery. The localization runs beside it (localization()), and its
-  // altitude over the boiler's hopper is not yet good enough to fly on.
+  // What control works from: the localization's position, velocity and heading (the takeoff pose
+  // before its first estimate) with the flight controller's attitude, battery and ground contact.
   control::VehicleState vehicle_state() const;
   protocol::FlightMode mode() const { return modes_->mode(); }
   const sim::Twin& twin() const { return *twin_; }
   const MissionExecutor* mission() const { return mission_.get(); }
   const slam::Localization& localization() const { return *localization_; }
+  const safety::CollisionGuard& collision_guard() const { return *guard_; }
+  const safety::Failsafe& failsafe() const { return *failsafe_; }
+  const control::ModeManager& modes() const { return *modes_; }
+  const control::VelocityLoop& velocity_loop() const { return *velocity_loop_; }
+  // The guard's last limit of the commanded velocity.
+  const safety::LimitResult& last_limit() const { return last_limit_; }
+  // The time of every collision alarm sent to the OCUs (a level rise), with the guard and level.
+  struct AlarmRecord {
+    Time time{};
+    int guard = 0;
+    protocol::AlarmLevel level = protocol::AlarmLevel::kClear;
+  };
+  const std::vector<AlarmRecord>& alarm_records() const { return alarm_records_; }
   // True once a mission given at start has finished (succeeded or failed): a headless run ends.
   bool mission_done() const { return mission_ && mission_->finished(); }
   // Problems met while running (the truth log failing), for the report; empty when none.
@@ -107,6 +129,7 @@ class Agent : public link::OperatorHandler {
   std::string SetParam(const std::string& name, double value) override;
   std::vector<protocol::ParamInfo> DescribeParams(const std::string& name) override;
   void OnControllerLost(Time now) override;
+  void OnControlTaken(Time now) override;
 
  private:
   Agent(const AgentSetup& setup, ParamStore params);
@@ -114,10 +137,20 @@ class Agent : public link::OperatorHandler {
   void PublishScan(const drivers::RangeScan& scan, Time now);
   void ReadSensors(Time now);
   void RunMission(const control::VehicleState& state, Time now);
+  void RunFailsafes(const control::VehicleState& state, Time now);
+  // Turns the setpoint into an attitude command: position loop (outer), collision guard on the
+  // velocity reference, velocity loop (inner).
+  drivers::AttitudeCommand Fly(const control::Setpoint& sp, const control::VehicleState& state,
+                               Time now, double dt_s);
+  void PublishCollision(Time now, bool alarm_rose);
+  void ReportGuardInput(const std::string& problem, Time now);
+  protocol::CollisionStatus CollisionStatusMessage() const;
   void PublishTelemetry(Time now);
   void CompareWithTruth(Time now);
   void ForwardModeEvents(Time now);
   control::ModeOptions ModeOptionsFromParams() const;
+  safety::CollisionOptions CollisionOptionsFromParams() const;
+  safety::FailsafeOptions FailsafeOptionsFromParams() const;
 
   AgentSetup setup_;
   ParamStore params_;
@@ -130,8 +163,22 @@ class Agent : public link::OperatorHandler {
   // Sums for LocalizationFigures.
   double sum_planar2_ = 0, sum_yaw2_ = 0, sum_alt2_ = 0;
   LocalizationFigures loc_figures_;
+  slam::PoseEstimate estimate_;  // this tick's
+  Eigen::Vector3d start_position_m_ = Eigen::Vector3d::Zero();
+  double start_yaw_rad_ = 0;
+  std::unique_ptr<safety::CollisionGuard> guard_;
+  safety::LimitResult last_limit_;
+  uint64_t limited_ticks_ = 0;
+  uint32_t last_scan_id_ = 0;
+  std::vector<AlarmRecord> alarm_records_;
+  std::vector<Time> last_alarm_event_;  // per guard: the last alarm Event (rate limit)
+  std::string last_guard_error_;
+  std::unique_ptr<safety::Failsafe> failsafe_;
   std::unique_ptr<control::ModeManager> modes_;
-  std::unique_ptr<control::VelocityController> velocity_controller_;
+  std::unique_ptr<control::PositionLoop> position_loop_;
+  std::unique_ptr<control::VelocityLoop> velocity_loop_;
+  bool was_position_kind_ = false;
+  Eigen::Vector3d last_velocity_command_ = Eigen::Vector3d::Zero();  // world frame, after the guard
   std::unique_ptr<MissionExecutor> mission_;
   std::unique_ptr<protocol::UdpSocket> socket_;
   std::unique_ptr<link::OperatorLink> link_;

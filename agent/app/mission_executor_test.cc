@@ -113,6 +113,11 @@ class PointVehicle {
         sp = o_.hold_gain_per_s * (hold_ - p_);
         sp.z() = -o_.descend_mps;
         break;
+      case FlightMode::kGoTo:  // missions fly go-to steps with velocity commands
+      case FlightMode::kVirtualPoint:
+      case FlightMode::kReturning:
+        sp = o_.hold_gain_per_s * (hold_ - p_);
+        break;
     }
     if (sp.head<2>().norm() > o_.max_speed_mps)
       sp.head<2>() *= o_.max_speed_mps / sp.head<2>().norm();

@@ -41,17 +41,23 @@ TEST(ParamStoreTest, UnknownKeyNamesTheKeyTheLineAndTheAllowedKeys) {
 TEST(ParamStoreTest, UnknownSectionNamesTheKnownSections) {
   ParamStore store(AgentParamSpecs());
   const std::string error = store.LoadYaml(WriteTempFile("lnk:\n  port: 47801\n"));
-  EXPECT_NE(error.find(":2: unknown key 'lnk.port'; known sections: control, link, telemetry"),
-            std::string::npos) << error;
+  EXPECT_NE(error.find(":2: unknown key 'lnk.port'; known sections: collision, control, failsafe, "
+                       "link, telemetry"),
+            std::string::npos)
+      << error;
 }
 
 TEST(ParamStoreTest, WrongTypeAndRangeAreErrorsWithTheAllowedValues) {
   ParamStore store(AgentParamSpecs());
-  const std::string path = WriteTempFile("link:\n  port: fast\ncontrol:\n  max_speed_mps: 9\n  deadman_s: .nan\n");
+  const std::string path =
+      WriteTempFile("link:\n  port: fast\ncontrol:\n  max_speed_mps: 9\n  deadman_s: .nan\n");
   const std::string error = store.LoadYaml(path);
-  EXPECT_NE(error.find(":2: link.port must be an integer in [0, 65535]"), std::string::npos) << error;
-  EXPECT_NE(error.find(":4: control.max_speed_mps: 9 is outside [0.05, 3] m/s"), std::string::npos) << error;
-  EXPECT_NE(error.find(":5: control.deadman_s: value must be a finite number"), std::string::npos) << error;
+  EXPECT_NE(error.find(":2: link.port must be an integer in [0, 65535]"), std::string::npos)
+      << error;
+  EXPECT_NE(error.find(":4: control.max_speed_mps: 9 is outside [0.05, 3] m/s"), std::string::npos)
+      << error;
+  EXPECT_NE(error.find(":5: control.deadman_s: value must be a finite number"), std::string::npos)
+      << error;
 }
 
 TEST(ParamStoreTest, SetRefusesWhatTheSpecForbids) {
@@ -61,7 +67,8 @@ TEST(ParamStoreTest, SetRefusesWhatTheSpecForbids) {
   EXPECT_NE(store.Set("control.max_speed_mps", 10).find("outside"), std::string::npos);
   EXPECT_NE(store.Set("link.port", 5000).find("read at start only"), std::string::npos);
   EXPECT_EQ(store.Set("link.port", 5000, /*at_start=*/true), "");
-  EXPECT_NE(store.Set("telemetry.scan_decimation", 2.5, true).find("not an integer"), std::string::npos);
+  EXPECT_NE(store.Set("telemetry.scan_decimation", 2.5, true).find("not an integer"),
+            std::string::npos);
   EXPECT_NE(store.Set("no.such", 1).find("unknown parameter"), std::string::npos);
   EXPECT_DOUBLE_EQ(store.Get("control.max_speed_mps"), 0.8);  // refusals change nothing
 }

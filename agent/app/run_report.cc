@@ -24,6 +24,12 @@ std::string RunReportJson(const Agent& agent, const std::string& world_path, uin
   j["collisions"] = collisions;
   j["min_obstacle_distance_m"] = f.min_obstacle_distance_m;
   j["path_length_m"] = f.path_length_m;
+  // The collision guard and the control, as the agent ran them.
+  j["safety"] = {{"collision_alarms", f.collision_alarms},
+                 {"velocity_limited_ticks", f.velocity_limited_ticks},
+                 {"failsafe", protocol::ToString(agent.failsafe().state())}};
+  j["control"] = {{"pitch_bias_estimate_rad", f.pitch_bias_estimate_rad},
+                  {"pitch_bias_truth_rad", f.pitch_bias_truth_rad}};
   j["truth_log"] = truth_log_path;
   j["estimate_log"] = estimate_log_path;
   j["sensors"] = {{"laser_scans", f.scans},

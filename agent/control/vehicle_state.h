@@ -1,8 +1,7 @@
 #pragma once
-// The vehicle's state as the agent's control believes it: what the flight modes and the velocity
-// controller work from. In the twin, until control flies on the localization's estimate, the agent
-// fills it from the twin's truth (position, velocity) and the flight controller's status (attitude,
-// battery).
+// The vehicle's state as the agent's control believes it: what the flight modes and the loops work
+// from. The agent fills it from the localization's estimate (position, velocity, heading) and the
+// flight controller's status (attitude, battery, ground contact); never from the twin's truth.
 
 #include <Eigen/Core>
 
@@ -20,6 +19,9 @@ struct VehicleState {
   double battery_v = 0;
   double battery_percent = 0;
   bool on_ground = false;
+  // False while the localization is lost: the position cannot be flown to, only the velocity
+  // estimate and the range sensors are to be trusted.
+  bool position_valid = true;
 };
 
 }  // namespace kestrel::agent::control

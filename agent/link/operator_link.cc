@@ -1,5 +1,7 @@
 #include "agent/link/operator_link.h"
 
+#include <algorithm>
+
 namespace kestrel::agent::link {
 namespace {
 
@@ -21,16 +23,19 @@ OperatorLink::OperatorLink(const protocol::EndpointOptions& options, const proto
                            protocol::LinkEndpoint::SendFn send, protocol::LinkEndpoint::LogFn log)
     : endpoint_(AgentEndpointOptions(options), key, std::move(send), log), log_(std::move(log)) {}
 
-void OperatorLink::OnDatagram(const protocol::PeerAddress& from, const uint8_t* data, size_t size, Time now) {
+void OperatorLink::OnDatagram(const protocol::PeerAddress& from, const uint8_t* data, size_t size,
+                              Time now) {
   endpoint_.OnDatagram(from, data, size, now);
 }
 
-std::string OperatorLink::HandleLease(const protocol::PeerAddress& from, const protocol::Command& c, Time now) {
+std::string OperatorLink::HandleLease(const protocol::PeerAddress& from, const protocol::Command& c,
+                                      Time now) {
   if (c.type == protocol::CommandType::kTakeControl) {
     if (controller_ && *controller_ != from) {
       const protocol::PeerStatus* holder = endpoint_.Status(*controller_);
       if (holder && holder->state != protocol::LinkState::kLost) {
-        return "control is held by " + controller_->ToString() + " (link " + protocol::ToString(holder->state) + ")";
+        return "control is held by " + controller_->ToString() + " (link " +
+               protocol::ToString(holder->state) + ")";
       }
     }
     if (controller_ != from) {
@@ -56,12 +61,17 @@ void OperatorLink::Update(Time now, OperatorHandler& handler) {
   for (protocol::ReceivedMessage& r : endpoint_.TakeReceived()) {
     if (const auto* c = std::get_if<protocol::Command>(&r.message)) {
       std::string refusal;
-      if (c->type == protocol::CommandType::kTakeControl || c->type == protocol::CommandType::kReleaseControl) {
+      if (c->type == protocol::CommandType::kTakeControl ||
+          c->type == protocol::CommandType::kReleaseControl) {
         refusal = HandleLease(r.from, *c, now);
+        if (refusal.empty() && c->type == protocol::CommandType::kTakeControl)
+          handler.OnControlTaken(now);
       } else if (controller_ != r.from) {
-        refusal = std::string(protocol::ToString(c->type)) + " refused: watch only (take control first)";
+        refusal =
+            std::string(protocol::ToString(c->type)) + " refused: watch only (take control first)";
       } else if (r.session_id == motion_session_ && c->command_id <= last_motion_id_) {
-        refusal = std::string(protocol::ToString(c->type)) + " refused: superseded by a newer command";
+        refusal =
+            std::string(protocol::ToString(c->type)) + " refused: superseded by a newer command";
       } else {
         motion_session_ = r.session_id;
         last_motion_id_ = c->command_id;
@@ -72,16 +82,19 @@ void OperatorLink::Update(Time now, OperatorHandler& handler) {
       protocol::ParamList list;
       list.params = handler.DescribeParams(get->name);
       if (!get->name.empty() && list.params.empty()) {
-        endpoint_.Respond(r.from, get->command_id, MakeAck("unknown parameter '" + get->name + "'"), now);
+        endpoint_.Respond(r.from, get->command_id, MakeAck("unknown parameter '" + get->name + "'"),
+                          now);
       } else {
         endpoint_.Respond(r.from, get->command_id, list, now);
       }
     } else if (const auto* set = std::get_if<protocol::ParamSet>(&r.message)) {
-      const std::string refusal = controller_ != r.from ? "parameter changes need control (take control first)"
-                                                        : handler.SetParam(set->name, set->value);
+      const std::string refusal = controller_ != r.from
+                                      ? "parameter changes need control (take control first)"
+                                      : handler.SetParam(set->name, set->value);
       endpoint_.Respond(r.from, set->command_id, MakeAck(refusal), now);
       if (refusal.empty()) {
-        SendEvent(protocol::Severity::kInfo, "parameter " + set->name + " set to " + std::to_string(set->value), now);
+        SendEvent(protocol::Severity::kInfo,
+                  "parameter " + set->name + " set to " + std::to_string(set->value), now);
       }
     } else if (const auto* e = std::get_if<protocol::Event>(&r.message)) {
       endpoint_.Respond(r.from, e->command_id, MakeAck("the agent does not take events"), now);
@@ -94,7 +107,8 @@ void OperatorLink::WatchController(Time now, OperatorHandler& handler) {
   if (!controller_) return;
   const protocol::PeerStatus* status = endpoint_.Status(*controller_);
   if (!status) {  // forgotten after a long loss
-    SendEvent(protocol::Severity::kWarning, "controlling OCU " + controller_->ToString() + " gone: control released", now);
+    SendEvent(protocol::Severity::kWarning,
+              "controlling OCU " + controller_->ToString() + " gone: control released", now);
     controller_.reset();
     controller_lost_ = true;
     return;
@@ -103,11 +117,20 @@ void OperatorLink::WatchController(Time now, OperatorHandler& handler) {
   if (lost && !controller_lost_) {
     controller_lost_ = true;
     handler.OnControllerLost(now);
-    SendEvent(protocol::Severity::kCritical, "link to the controlling OCU " + controller_->ToString() + " lost", now);
+    SendEvent(protocol::Severity::kCritical,
+              "link to the controlling OCU " + controller_->ToString() + " lost", now);
   } else if (!lost && controller_lost_ && status->state == protocol::LinkState::kUp) {
     controller_lost_ = false;
-    SendEvent(protocol::Severity::kInfo, "link to the controlling OCU " + controller_->ToString() + " regained", now);
+    SendEvent(protocol::Severity::kInfo,
+              "link to the controlling OCU " + controller_->ToString() + " regained", now);
   }
+}
+
+double OperatorLink::controller_silent_s(Time now) const {
+  if (!controller_) return 0;
+  const protocol::PeerStatus* status = endpoint_.Status(*controller_);
+  if (!status || !status->last_heard) return 1e9;  // forgotten: silent for good
+  return std::max(0.0, ToSeconds(now - *status->last_heard));
 }
 
 void OperatorLink::Broadcast(const protocol::Message& message, Time now) {

@@ -24,6 +24,8 @@ class OperatorHandler {
   virtual std::vector<protocol::ParamInfo> DescribeParams(const std::string& name) = 0;
   // The controlling OCU's link went LOST.
   virtual void OnControllerLost(Time now) = 0;
+  // An OCU took (or took again) the control lease: the operator is in charge from now on.
+  virtual void OnControlTaken(Time now) { (void)now; }
 };
 
 // A link-level happening, kept for the run report.
@@ -50,13 +52,16 @@ class OperatorLink {
   void SendEvent(protocol::Severity severity, const std::string& text, Time now);
 
   std::optional<protocol::PeerAddress> controller() const { return controller_; }
+  // Seconds since the controlling OCU's last authentic datagram at now; 0 without a controller.
+  double controller_silent_s(Time now) const;
   // True while the controlling OCU's link is LOST (or no OCU ever took control).
   bool controller_lost() const { return controller_lost_; }
   const std::vector<LinkEventRecord>& records() const { return records_; }
   const protocol::LinkEndpoint& endpoint() const { return endpoint_; }
 
  private:
-  std::string HandleLease(const protocol::PeerAddress& from, const protocol::Command& command, Time now);
+  std::string HandleLease(const protocol::PeerAddress& from, const protocol::Command& command,
+                          Time now);
   void WatchController(Time now, OperatorHandler& handler);
 
   protocol::LinkEndpoint endpoint_;

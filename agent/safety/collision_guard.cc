@@ -229,6 +229,7 @@ std::string CollisionGuard::AddScan(const drivers::RangeScan& scan) {
       beam.bin = BinOfAngle(angle);
       beam.extent_m = HullExtentM(angle);
       bins_[beam.bin].seen = true;
+      bins_[beam.bin].sector = beam.sector;
     }
   }
 
@@ -236,11 +237,32 @@ std::string CollisionGuard::AddScan(const drivers::RangeScan& scan) {
   std::fill(sector_min_clearance_.begin(), sector_min_clearance_.end(), kInf);
   std::fill(bin_min_clearance_.begin(), bin_min_clearance_.end(), kInf);
   size_t invalid = 0;
-  for (size_t k = 0; k < n; ++k) {
+  // NaN fails both comparisons; a beam at range_max (no return within range) counts as free.
+  auto usable = [&](size_t k) {
     const float r = scan.ranges_m[k];
-    // NaN fails both comparisons; a beam at range_max (no return within range) counts as free.
-    if (!(r >= range_min && r <= range_max)) {
+    return r >= range_min && r <= range_max;
+  };
+  // An echo that two of its four nearest beams do not confirm is airborne dust (or a mixed
+  // pixel), not a wall: anything the hull could hit spans several beams at the distances that
+  // matter, while the boiler's dust gives about ten isolated echoes a scan, a pair now and then.
+  auto confirmed = [&](size_t k) {
+    const double r = scan.ranges_m[k];
+    const double tolerance =
+        options_.isolated_return_tolerance_m + options_.isolated_return_tolerance_per_m * r;
+    int agree = 0;
+    for (size_t j = k >= 2 ? k - 2 : 0; j <= std::min(n - 1, k + 2); ++j) {
+      if (j != k && usable(j) && std::abs(scan.ranges_m[j] - r) <= tolerance) ++agree;
+    }
+    return agree >= 2;
+  };
+  for (size_t k = 0; k < n; ++k) {
+    if (!usable(k)) {
       ++invalid;
+      continue;
+    }
+    const float r = scan.ranges_m[k];
+    if (!confirmed(k)) {
+      ++counters_.isolated_returns;
       continue;
     }
     const Beam& beam = beam_map_[k];
@@ -414,7 +436,8 @@ double CollisionGuard::VerticalCap(const Guard& guard, Time now) const {
 }
 
 LimitResult CollisionGuard::Limit(const Eigen::Vector3d& velocity_body_mps, Time now,
-                                  bool floor_allowed) const {
+                                  bool floor_allowed,
+                                  const Eigen::Vector2d& own_velocity_body_mps) const {
   LimitResult result;
   result.velocity_body_mps = velocity_body_mps;
   if (!velocity_body_mps.allFinite()) {
@@ -436,24 +459,35 @@ LimitResult CollisionGuard::Limit(const Eigen::Vector3d& velocity_body_mps, Time
 
   // The usable bins' half-planes u . h <= v_allow; the command is projected onto their
   // intersection (the smallest change that respects every wall, corners included).
-  const double bound = command.norm() + options_.max_retreat_mps + 1.0;
+  const double bound =
+      command.norm() + options_.max_retreat_mps + options_.filter.max_abs_v_rho_mps + 1.0;
   std::vector<HalfPlane> planes;
   planes.reserve(bins_.size());
   for (size_t j = 0; j < bins_.size(); ++j) {
     const Bin& bin = bins_[j];
     if (!BinUsable(bin, now)) continue;
     const double latency = ToSeconds(now - bin.time) + options_.response_time_s;
-    const double allowed = AllowedSpeedMps(bin.clearance_m, latency);
+    double allowed = AllowedSpeedMps(bin.clearance_m, latency);
+    // An obstacle coming toward the vehicle: what the sector closes faster than the vehicle's own
+    // motion along the bin explains. The vehicle may approach that much slower, or must back off.
+    if (bin.sector >= 0 && own_velocity_body_mps.allFinite()) {
+      const SectorState& sector = sector_states_[bin.sector];
+      if (!sector.stale && std::isfinite(sector.v_rho_mps)) {
+        const double obstacle_mps = -sector.v_rho_mps - own_velocity_body_mps.dot(bin.direction);
+        if (obstacle_mps > options_.closing_speed_min_mps) allowed -= obstacle_mps;
+      }
+    }
     if (allowed >= 2.0 * bound) continue;  // cannot cut the bounding square
     planes.push_back({bin.direction, allowed});
     note(command.dot(bin.direction) - allowed, static_cast<int>(j));
   }
   Eigen::Vector2d h = command;
   bool boxed_in = false;
+  double retreat_mps = 0;  // the fastest back-off a bin asks for
+  for (const HalfPlane& plane : planes) retreat_mps = std::max(retreat_mps, -plane.cap);
   if (limiting != kNoGuard) {
     h = ProjectOntoHalfPlanes(command, planes, bound);
-    bool retreating = false;
-    for (const HalfPlane& plane : planes) retreating = retreating || plane.cap < 0;
+    const bool retreating = retreat_mps > 0;
     if (retreating) {
       // Every bin inside d_min asks for its own retreat: together they could exceed
       // max_retreat_mps, so the result is no faster than the approach-only limit or the retreat.
@@ -465,7 +499,8 @@ LimitResult CollisionGuard::Limit(const Eigen::Vector3d& velocity_body_mps, Time
         h = stop;
         boxed_in = true;
       } else {
-        const double longest = std::max(stop.norm(), options_.max_retreat_mps);
+        const double longest =
+            std::max(stop.norm(), std::max(options_.max_retreat_mps, retreat_mps));
         if (h.norm() > longest) h *= longest / h.norm();
       }
     }
@@ -476,7 +511,9 @@ LimitResult CollisionGuard::Limit(const Eigen::Vector3d& velocity_body_mps, Time
   if (speed > 1e-9) {
     const int j = BinOfAngle(std::atan2(h.y(), h.x()));
     const Bin& bin = bins_[j];
-    const double allowed = bin.seen ? 0.0 : options_.blind_max_speed_mps;
+    // Backing off from what is in front may go blind: standing still would be hit for sure.
+    const double allowed =
+        bin.seen ? 0.0 : std::max(options_.blind_max_speed_mps, std::min(retreat_mps, speed));
     if (!BinUsable(bin, now) && speed > allowed + 1e-9) {
       note(speed - allowed, j);
       h *= allowed / speed;

@@ -57,11 +57,12 @@ struct LevelChange {
 };
 
 struct CollisionCounters {
-  uint64_t scans = 0;           // accepted
-  uint64_t rejected_scans = 0;  // time not after the last, bad geometry or size
-  uint64_t empty_scans = 0;     // accepted without a single valid beam
-  uint64_t invalid_beams = 0;   // NaN, non-finite, under range_min or over range_max
-  uint64_t readings = 0;        // accepted up and down readings
+  uint64_t scans = 0;             // accepted
+  uint64_t rejected_scans = 0;    // time not after the last, bad geometry or size
+  uint64_t empty_scans = 0;       // accepted without a single valid beam
+  uint64_t invalid_beams = 0;     // NaN, non-finite, under range_min or over range_max
+  uint64_t isolated_returns = 0;  // valid echoes no neighbouring beam confirms (dust): ignored
+  uint64_t readings = 0;          // accepted up and down readings
   uint64_t rejected_readings = 0;
   uint64_t empty_readings = 0;
   uint64_t invalid_segments = 0;
@@ -130,7 +131,13 @@ class CollisionGuard {
   // Returns velocity_body_mps (levelled body frame, z up) limited by the hard minimum distance at
   // now, with floor_allowed lifting the floor limit (take-off and landing). A non-finite command
   // gives zero.
-  LimitResult Limit(const Eigen::Vector3d& velocity_body_mps, Time now, bool floor_allowed) const;
+  // own_velocity_body_mps, the vehicle's own horizontal velocity (the estimate, or the last
+  // command when there is none), lets the limit tell an obstacle that comes toward the vehicle
+  // from one the vehicle flies toward: a sector's closing speed beyond the vehicle's own is the
+  // obstacle's, and the vehicle must make way for it (into the blind cone too, if that is the way
+  // back).
+  LimitResult Limit(const Eigen::Vector3d& velocity_body_mps, Time now, bool floor_allowed,
+                    const Eigen::Vector2d& own_velocity_body_mps = Eigen::Vector2d::Zero()) const;
 
   // Returns true when no valid scan (one with a valid beam) has come for hold_after_no_scan_s
   // before now; before any, counted from the first Update (false before it).
@@ -182,6 +189,7 @@ class CollisionGuard {
   struct Bin {
     Eigen::Vector2d direction = Eigen::Vector2d::UnitX();
     bool seen = false;  // some beam of the current geometry falls in it
+    int sector = -1;    // the laser sector it lies in, -1 outside the span
     bool has_data = false;
     double clearance_m = std::numeric_limits<double>::infinity();
     Time time{};

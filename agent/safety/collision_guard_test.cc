@@ -35,11 +35,13 @@ double ExpectedAllowed(double clearance_m, double latency_s) {
   return std::max(0.0, -at + std::sqrt(at * at + 2 * a * (clearance_m - d_min)));
 }
 
-// A scan with every beam free (at range_max) except beam k at range_m.
-drivers::RangeScan OneBeamScan(int k, double range_m, Time time) {
+// A scan free to range_max but for beam k and its two neighbours toward `neighbour` (an echo
+// two nearby beams do not confirm is dust and ignored).
+drivers::RangeScan OneBeamScan(int k, double range_m, Time time, int neighbour = -1) {
   drivers::RangeScan scan = HokuyoScan(time, {});
   for (float& r : scan.ranges_m) r = scan.range_max_m;
-  scan.ranges_m[k] = static_cast<float>(range_m);
+  for (int j : {k, k + neighbour, k + 2 * neighbour})
+    scan.ranges_m[j] = static_cast<float>(range_m);
   return scan;
 }
 
@@ -77,7 +79,9 @@ TEST(CollisionGuardTest, BeamsGoToTheirSectorIncludingTheBoundaries) {
                {539, 2}, {540, 3}, {720, 4}, {900, 5}, {1080, 5}};
   for (const auto& c : cases) {
     CollisionGuard guard{CollisionOptions{}};
-    ASSERT_EQ(guard.AddScan(OneBeamScan(c.beam, 1.0, Step(1))), "");
+    // The confirming neighbour inside the same sector.
+    const int neighbour = c.beam % 180 == 0 && c.beam < 1080 ? 1 : -1;
+    ASSERT_EQ(guard.AddScan(OneBeamScan(c.beam, 1.0, Step(1), neighbour)), "");
     guard.Update(Step(1));
     for (int i = 0; i < 6; ++i) {
       const double expected = i == c.sector ? 1.0 : 30.0;
@@ -85,6 +89,23 @@ TEST(CollisionGuardTest, BeamsGoToTheirSectorIncludingTheBoundaries) {
           << "beam " << c.beam << " sector " << i;
     }
   }
+}
+
+TEST(CollisionGuardTest, AnEchoNoNeighbourConfirmsIsDustAndIgnored) {
+  CollisionGuard guard{CollisionOptions{}};
+  drivers::RangeScan scan = HokuyoScan(Step(1), {});
+  for (float& r : scan.ranges_m) r = 4.0f;
+  scan.ranges_m[540] = 0.6f;  // a dust echo straight ahead
+  scan.ranges_m[600] = 0.7f;  // two that happen to be side by side
+  scan.ranges_m[601] = 0.71f;
+  scan.ranges_m[760] = 0.9f;  // and three (55°): a real, thin obstacle
+  scan.ranges_m[761] = 0.91f;
+  scan.ranges_m[762] = 0.9f;
+  ASSERT_EQ(guard.AddScan(scan), "");
+  guard.Update(Step(1));
+  EXPECT_NEAR(guard.sectors()[3].range_m, 4.0, 1e-6);
+  EXPECT_NEAR(guard.sectors()[4].range_m, 0.9, 1e-6);
+  EXPECT_EQ(guard.counters().isolated_returns, 3u);
 }
 
 TEST(CollisionGuardTest, WallAheadGivesRangeAndHullClearance) {
@@ -311,6 +332,31 @@ CollisionGuard GuardSeeing(const std::vector<Segment>& walls, Time time,
   return guard;
 }
 
+TEST(CollisionGuardTest, AnObstacleComingTowardAHoveringVehicleMakesItBackAway) {
+  // A wall (the cart's face) comes at 0.5 m/s from 2 m; the vehicle hovers (own velocity 0).
+  CollisionGuard guard{CollisionOptions{}};
+  const double hull = 0.345;
+  Time t{};
+  for (int k = 0; k <= 112; ++k) {  // 2.8 s: to 0.6 m of clearance
+    t = Seconds(1.0 + 0.025 * k);
+    ASSERT_EQ(guard.AddScan(HokuyoScan(t, Room(hull + 2.0 - 0.5 * 0.025 * k, 8, 8, 8))), "");
+    FeedFreeVertical(&guard, t);
+    guard.Update(t);
+  }
+  ASSERT_NEAR(guard.sectors()[3].v_rho_mps, -0.5, 0.05);
+  // Standing still is not allowed: the limit backs off at what the stopping law leaves less the
+  // obstacle's own speed, and may do so into the blind cone.
+  const LimitResult r = guard.Limit({0.0, 0.0, 0.0}, t, false, Eigen::Vector2d::Zero());
+  const double expected = ExpectedAllowed(0.6, 0.3) - 0.5;
+  EXPECT_LT(expected, -0.2);
+  EXPECT_NEAR(r.velocity_body_mps.x(), expected, 0.05);
+  EXPECT_TRUE(r.limited);
+  // The same closing speed made by the vehicle itself flying at 0.5 m/s: a static wall, no
+  // back-off asked beyond the stopping law.
+  const LimitResult own = guard.Limit({0.0, 0.0, 0.0}, t, false, Eigen::Vector2d(0.5, 0.0));
+  EXPECT_NEAR(own.velocity_body_mps.x(), 0.0, 1e-9);
+}
+
 TEST(CollisionGuardTest, AllowedSpeedIsTheStoppingFormula) {
   CollisionGuard guard{CollisionOptions{}};
   for (const double c : {0.0, 0.2, 0.49, 0.5, 0.51, 0.8, 1.5, 4.0}) {
@@ -329,8 +375,8 @@ TEST(CollisionGuardTest, LimitHeadOnWallFollowsTheFormula) {
       const Time t = Seconds(1.0);
       CollisionGuard guard = GuardSeeing(Room(clearance + kHullX, 8, 8, 8), t);
       const LimitResult r = guard.Limit({2.0, 0.0, 0.0}, t + Seconds(age_s), false);
-      // Inside d_min the retreat would be backward, into the blind cone: blocked by default.
-      const double expected = std::max(0.0, std::min(2.0, ExpectedAllowed(clearance, age_s + 0.3)));
+      // Inside d_min it backs off, into the blind cone if need be: standing would not help.
+      const double expected = std::min(2.0, ExpectedAllowed(clearance, age_s + 0.3));
       // The nearest bins are centred 1.25° off the normal.
       EXPECT_NEAR(r.velocity_body_mps.x(), expected, 2e-3 + 3e-4 * std::abs(expected))
           << "clearance " << clearance << " age " << age_s;

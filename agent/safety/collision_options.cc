@@ -62,6 +62,8 @@ std::string ValidateCollisionOptions(const CollisionOptions& o) {
            CheckNonNegative("max_retreat_mps", o.max_retreat_mps),
            CheckRange("limiter_bin_deg", o.limiter_bin_deg, 0.25, 45.0),
            CheckNonNegative("blind_max_speed_mps", o.blind_max_speed_mps),
+           CheckNonNegative("isolated_return_tolerance_m", o.isolated_return_tolerance_m),
+           CheckNonNegative("isolated_return_tolerance_per_m", o.isolated_return_tolerance_per_m),
            CheckPositive("stale_after_s", o.stale_after_s),
            CheckRange("hold_after_no_scan_s", o.hold_after_no_scan_s, o.stale_after_s, 1e6),
            CheckRange("hull_half_size_m.x", o.hull_half_size_m.x(), 0.0, 10.0),

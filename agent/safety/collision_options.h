@@ -52,6 +52,11 @@ struct CollisionOptions {
   // the front wall (it would be backward): set it to max_retreat_mps to let the vehicle back off.
   double blind_max_speed_mps = 0.0;
 
+  // A beam's echo counts only when a neighbouring beam's is within this (plus this per metre of
+  // range) of it: the boiler's airborne dust gives isolated short echoes.
+  double isolated_return_tolerance_m = 0.05;
+  double isolated_return_tolerance_per_m = 0.03;
+
   double stale_after_s = 0.5;         // a sector, bin or vertical guard without data is blocked
   double hold_after_no_scan_s = 5.0;  // no valid scan for this long: the vehicle must hold
 

@@ -35,6 +35,7 @@ std::unique_ptr<Twin> Twin::Create(const std::string& world_path, const TwinConf
   t->view_ = t->world_.At(0);
   try {
     t->dynamics_ = std::make_unique<VehicleDynamics>(config.vehicle, &t->world_);
+    if (config.start_override) t->world_.start = *config.start_override;
     t->dynamics_->Reset(Time{0}, t->world_.start.position_m, t->world_.start.yaw_rad);
     t->flight_controller_ = std::make_unique<FlightControllerSim>(config.flight_controller,
                                                                   config.vehicle, SubSeed(seed, 0));

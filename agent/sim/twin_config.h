@@ -15,6 +15,7 @@
 #include "agent/sim/laser_sim.h"
 #include "agent/sim/range_sensor_sim.h"
 #include "agent/sim/vehicle_dynamics.h"
+#include "agent/sim/world.h"
 
 namespace kestrel::agent::sim {
 
@@ -27,6 +28,9 @@ struct TwinConfig {
   CameraOptions camera;              // used when the twin serves its camera
   IrTrackingOptions ir_tracking;
   double truth_log_rate_hz = 50;
+  // Where the vehicle starts instead of the world's start (tests that begin in flight next to a
+  // wall); landed is then ignored: airborne unless the gear is within 0.3 m of a surface.
+  std::optional<StartPose> start_override;
 };
 
 // Loads path (a `twin:` map naming the device files, relative to it) into *config. Returns an empty

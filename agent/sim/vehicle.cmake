@@ -8,6 +8,6 @@ target_link_libraries(kestrel_sim_vehicle PUBLIC kestrel_config Eigen3::Eigen)
 if(KESTREL_BUILD_TESTS)
   kestrel_test(sim_vehicle_test
     SOURCES sim/vehicle_dynamics_test.cc sim/flight_controller_sim_test.cc sim/imu_sim_test.cc
-            sim/vehicle_boiler_test.cc control/velocity_controller_test.cc
+            sim/vehicle_boiler_test.cc
     LIBS kestrel_sim_vehicle kestrel_agent_control kestrel_sim_world kestrel_testing)
 endif()

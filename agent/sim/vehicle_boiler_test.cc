@@ -5,7 +5,7 @@
 
 #include <cmath>
 
-#include "agent/control/velocity_controller.h"
+#include "agent/control/velocity_loop.h"
 #include "agent/sim/flight_controller_sim.h"
 #include "agent/sim/vehicle_dynamics.h"
 #include "agent/sim/world.h"
@@ -43,14 +43,20 @@ TEST_F(VehicleInBoilerTest, TakesOffFromThePlatformHoversAndLandsWithoutContact)
   ASSERT_TRUE(dynamics.state().on_ground);
   const double platform_z = dynamics.state().position_world.z();
   FlightControllerSim fc(FlightControllerOptions{}, options_, 3);
-  control::VelocityController controller{control::VelocityControllerOptions{}};
+  control::VelocityLoop controller{control::VelocityLoopOptions{}};
   bool airborne = false;
   for (int i = 0; i < 20000; ++i) {
     const double t = i * 0.001;
     const Eigen::Vector3d setpoint(0, 0, t < 3 ? 0.5 : t < 6 ? 0.0 : -0.4);
     if (i % 10 == 0) {
       const BodyState& s = dynamics.state();
-      fc.Command(controller.Update(setpoint, 0, s.velocity_world, s.yaw_rad, fc.Status(), 0.01));
+      control::VehicleState state;
+      state.velocity_mps = s.velocity_world;
+      state.yaw_rad = s.yaw_rad;
+      state.roll_rad = fc.Status().roll_rad;
+      state.pitch_rad = fc.Status().pitch_rad;
+      state.on_ground = fc.Status().on_ground;
+      fc.Command(controller.Update({setpoint, 0}, state, fc.Status(), 0.01));
     }
     dynamics.SetRotorCommands(fc.Update(dynamics.state()));
     dynamics.Step();

@@ -7,7 +7,7 @@
 #include <functional>
 #include <vector>
 
-#include "agent/control/velocity_controller.h"
+#include "agent/control/velocity_loop.h"
 #include "agent/sim/twin.h"
 #include "agent/sim/twin_config.h"
 #include "shared/geometry/camera_mount.h"
@@ -107,7 +107,7 @@ Errors FlyBoiler(uint64_t seed, int particles, const Setpoint& setpoint = ClimbO
   start.yaw_rad = t0.yaw_rad;
   start.z_m = t0.position_world.z();
   Localization loc(options, start, seed);
-  control::VelocityController controller{control::VelocityControllerOptions()};
+  control::VelocityLoop controller{control::VelocityLoopOptions()};
 
   Errors e;
   const Duration dt = Seconds(0.005);
@@ -125,8 +125,13 @@ Errors FlyBoiler(uint64_t seed, int particles, const Setpoint& setpoint = ClimbO
     Eigen::Vector3d v;
     double yaw_rate;
     setpoint(ToSeconds(now), &v, &yaw_rate);
-    twin->flight_controller().Command(
-        controller.Update(v, yaw_rate, truth.velocity_world, truth.yaw_rad, fc, ToSeconds(dt)));
+    control::VehicleState state;  // the truth: this test scores the localization, not the control
+    state.velocity_mps = truth.velocity_world;
+    state.yaw_rad = truth.yaw_rad;
+    state.roll_rad = fc.roll_rad;
+    state.pitch_rad = fc.pitch_rad;
+    state.on_ground = fc.on_ground;
+    twin->flight_controller().Command(controller.Update({v, yaw_rate}, state, fc, ToSeconds(dt)));
     const PoseEstimate est = loc.Estimate(now);
     if (!est.valid || now < Seconds(0.5)) continue;
     const double ep =

@@ -31,23 +31,26 @@ VehicleLink::VehicleLink(const VehicleLinkOptions& options, const protocol::Key&
                          protocol::LinkEndpoint::LogFn log)
     : options_(options),
       socket_(options.bind_address, options.bind_port),
-      endpoint_(OcuEndpointOptions(options.endpoint), key,
-                [this](const protocol::PeerAddress& to, const std::vector<uint8_t>& d) {
-                  socket_.SendTo(to, d);
-                },
-                log),
+      endpoint_(
+          OcuEndpointOptions(options.endpoint), key,
+          [this](const protocol::PeerAddress& to, const std::vector<uint8_t>& d) {
+            socket_.SendTo(to, d);
+          },
+          log),
       log_(log) {
   endpoint_.AddPeer(options_.agent, Time{0});
 }
 
 const protocol::PeerStatus& VehicleLink::status() const {
-  return *endpoint_.Status(options_.agent);  // the agent is added in the constructor, never forgotten
+  return *endpoint_.Status(
+      options_.agent);  // the agent is added in the constructor, never forgotten
 }
 
 PollChanges VehicleLink::Poll(Time now) {
   PollChanges changes;
   if (!socket_.ok()) return changes;
-  // Bounded, so that a flood cannot freeze the caller (the GUI thread); the rest waits in the socket.
+  // Bounded, so that a flood cannot freeze the caller (the GUI thread); the rest waits in the
+  // socket.
   for (int i = 0; i < kMaxDatagramsPerPoll; ++i) {
     std::optional<protocol::UdpSocket::Datagram> d = socket_.Receive();
     if (!d) break;
@@ -55,7 +58,8 @@ PollChanges VehicleLink::Poll(Time now) {
   }
   endpoint_.Update(now);
   for (protocol::ReceivedMessage& r : endpoint_.TakeReceived()) {
-    if (r.from != options_.agent) continue;  // only our agent's messages matter; others are logged by the endpoint
+    if (r.from != options_.agent)
+      continue;  // only our agent's messages matter; others are logged by the endpoint
     if (auto* t = std::get_if<protocol::Telemetry>(&r.message)) {
       telemetry_ = *t;
       ++telemetry_received_;
@@ -67,6 +71,9 @@ PollChanges VehicleLink::Poll(Time now) {
     } else if (auto* l = std::get_if<protocol::LocalizationStatus>(&r.message)) {
       localization_ = std::move(*l);
       changes.localization = true;
+    } else if (auto* k = std::get_if<protocol::CollisionStatus>(&r.message)) {
+      collision_ = std::move(*k);
+      changes.collision = true;
     } else if (auto* e = std::get_if<protocol::Event>(&r.message)) {
       protocol::CommandAck ack;
       ack.result = protocol::AckResult::kAccepted;
@@ -92,11 +99,12 @@ PollChanges VehicleLink::Poll(Time now) {
 std::vector<protocol::Event> VehicleLink::EventsSince(uint64_t* seen) const {
   const uint64_t fresh = std::min<uint64_t>(events_received_ - *seen, events_.size());
   *seen = events_received_;
-  return std::vector<protocol::Event>(events_.end() - static_cast<std::ptrdiff_t>(fresh), events_.end());
+  return std::vector<protocol::Event>(events_.end() - static_cast<std::ptrdiff_t>(fresh),
+                                      events_.end());
 }
 
-void VehicleLink::SendVelocity(float forward_mps, float left_mps, float up_mps, float yaw_rate_radps,
-                               Time now, AckFn done) {
+void VehicleLink::SendVelocity(float forward_mps, float left_mps, float up_mps,
+                               float yaw_rate_radps, Time now, AckFn done) {
   protocol::Command c;
   c.type = protocol::CommandType::kVelocity;
   c.velocity_mps[0] = forward_mps;
@@ -125,37 +133,40 @@ void VehicleLink::ReleaseControl(Time now, AckFn done) {
 
 void VehicleLink::RequestParams(Time now) {
   protocol::ParamGet get;
-  endpoint_.SendRequest(options_.agent, get, now,
-                        [this](protocol::RequestOutcome outcome, const protocol::Message* m) {
-                          if (outcome != protocol::RequestOutcome::kAnswered || !m) {
-                            log_("parameter list request " + std::string(outcome == protocol::RequestOutcome::kTimedOut ? "timed out" : "superseded"));
-                            return;
-                          }
-                          if (const auto* list = std::get_if<protocol::ParamList>(m)) {
-                            for (const protocol::ParamInfo& p : list->params) params_[p.name] = p;
-                            params_changed_ = true;
-                          } else if (const auto* ack = std::get_if<protocol::CommandAck>(m)) {
-                            log_("parameter list refused: " + ack->reason);
-                          }
-                        });
+  endpoint_.SendRequest(
+      options_.agent, get, now,
+      [this](protocol::RequestOutcome outcome, const protocol::Message* m) {
+        if (outcome != protocol::RequestOutcome::kAnswered || !m) {
+          log_("parameter list request " +
+               std::string(outcome == protocol::RequestOutcome::kTimedOut ? "timed out"
+                                                                          : "superseded"));
+          return;
+        }
+        if (const auto* list = std::get_if<protocol::ParamList>(m)) {
+          for (const protocol::ParamInfo& p : list->params) params_[p.name] = p;
+          params_changed_ = true;
+        } else if (const auto* ack = std::get_if<protocol::CommandAck>(m)) {
+          log_("parameter list refused: " + ack->reason);
+        }
+      });
 }
 
 void VehicleLink::SetParam(const std::string& name, double value, Time now, AckFn done) {
   protocol::ParamSet set;
   set.name = name;
   set.value = value;
-  endpoint_.SendRequest(
-      options_.agent, set, now,
-      [this, name, value, done = std::move(done)](protocol::RequestOutcome outcome,
-                                                  const protocol::Message* m) {
-        const protocol::CommandAck* ack = m ? std::get_if<protocol::CommandAck>(m) : nullptr;
-        if (ack && ack->result == protocol::AckResult::kAccepted) {
-          auto it = params_.find(name);
-          if (it != params_.end()) it->second.value = value;
-          params_changed_ = true;
-        }
-        if (done) done(outcome, ack);
-      });
+  endpoint_.SendRequest(options_.agent, set, now,
+                        [this, name, value, done = std::move(done)](
+                            protocol::RequestOutcome outcome, const protocol::Message* m) {
+                          const protocol::CommandAck* ack =
+                              m ? std::get_if<protocol::CommandAck>(m) : nullptr;
+                          if (ack && ack->result == protocol::AckResult::kAccepted) {
+                            auto it = params_.find(name);
+                            if (it != params_.end()) it->second.value = value;
+                            params_changed_ = true;
+                          }
+                          if (done) done(outcome, ack);
+                        });
 }
 
 }  // namespace kestrel::ocu::model

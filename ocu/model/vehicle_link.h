@@ -1,7 +1,7 @@
 #pragma once
-// The OCU's side of the link to one agent, free of Qt so that end-to-end tests drive it in sim time:
-// a UDP socket and a LinkEndpoint, the latest vehicle state, the events, the parameters and the
-// control lease. The Qt models (link_client.h) wrap it for the widgets.
+// The OCU's side of the link to one agent, free of Qt so that end-to-end tests drive it in sim
+// time: a UDP socket and a LinkEndpoint, the latest vehicle state, the events, the parameters and
+// the control lease. The Qt models (link_client.h) wrap it for the widgets.
 
 #include <array>
 #include <deque>
@@ -17,11 +17,11 @@
 namespace kestrel::ocu::model {
 
 struct VehicleLinkOptions {
-  protocol::PeerAddress agent;            // where the agent listens
+  protocol::PeerAddress agent;  // where the agent listens
   std::string bind_address = "0.0.0.0";
-  uint16_t bind_port = 0;                 // 0: any free port
-  protocol::EndpointOptions endpoint;     // direction is forced to OCU-to-agent
-  size_t max_events = 500;                // events kept for the log
+  uint16_t bind_port = 0;              // 0: any free port
+  protocol::EndpointOptions endpoint;  // direction is forced to OCU-to-agent
+  size_t max_events = 500;             // events kept for the log
 };
 
 // What changed during one Poll.
@@ -29,6 +29,7 @@ struct PollChanges {
   bool telemetry = false;
   bool scan = false;
   bool localization = false;
+  bool collision = false;
   bool events = false;
   bool params = false;
 };
@@ -78,6 +79,8 @@ class VehicleLink {
   const std::optional<protocol::Telemetry>& telemetry() const { return telemetry_; }
   const std::optional<protocol::LaserScan>& scan() const { return scan_; }
   const std::optional<protocol::LocalizationStatus>& localization() const { return localization_; }
+  // The agent's collision guard: sectors, time to collision, alarm levels.
+  const std::optional<protocol::CollisionStatus>& collision() const { return collision_; }
   const std::deque<protocol::Event>& events() const { return events_; }
   const std::map<std::string, protocol::ParamInfo>& params() const { return params_; }
   // The link to the agent as this OCU sees it.
@@ -102,6 +105,7 @@ class VehicleLink {
   std::optional<protocol::Telemetry> telemetry_;
   std::optional<protocol::LaserScan> scan_;
   std::optional<protocol::LocalizationStatus> localization_;
+  std::optional<protocol::CollisionStatus> collision_;
   std::deque<protocol::Event> events_;
   std::map<std::string, protocol::ParamInfo> params_;
   bool params_changed_ = false;

@@ -121,6 +121,9 @@ protocol::CommandAck FakeAgent::Execute(const protocol::PeerAddress& from,
       return Ack(AckResult::kAccepted);
     case CommandType::kSetMode:
     case CommandType::kTakeControl:
+    case CommandType::kGoTo:
+    case CommandType::kVirtualPoint:
+    case CommandType::kReturnHome:
       break;
   }
   return Ack(AckResult::kRefused, "the fake agent does not implement this command");

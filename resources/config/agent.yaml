@@ -16,9 +16,32 @@ control:
   max_speed_mps: 1.0
   max_climb_mps: 0.5
   max_yaw_rate_radps: 1.0
-  hold_gain_per_s: 1.0
   takeoff_altitude_m: 1.0
   rate_hz: 200
-  velocity_p_per_s: 1.6
-  velocity_i_per_s2: 0.8
+  position_p_per_s: 1.2          # the paper's cascade: position (outer) ...
+  brake_mps2: 1.0
+  yaw_p_per_s: 1.5
+  velocity_p_rad_per_mps: 0.3    # ... velocity to attitude (inner)
+  velocity_i_rad_per_m: 0.06
   max_tilt_rad: 0.3
+  bias_learning_s: 4.0           # pitch bias learned while hovering after each takeoff
+  goto_tolerance_m: 0.10
+  return_speed_mps: 0.5
+collision:
+  mode: 1                        # 0 ALARM, 1 AVOID
+  sectors: 6
+  ttc_max_s: 3.0
+  thrust_od_mps: 0.5
+  d_min_m: 0.5
+  hull_margin_m: 0.08            # around the hull: it tilts to brake, and overshoots its stop
+  braking_decel_mps2: 1.5
+  response_time_s: 0.3
+  blind_max_speed_mps: 0.3       # slow backing (hold corrections); a retreat from an obstacle may go faster
+failsafe:
+  link_hold_after_s: 0.75
+  link_action_after_s: 30
+  link_lost_return: 1
+  battery_low_percent: 30
+  battery_critical_percent: 15
+  battery_critical_return: 1
+  localization_lost_after_s: 0.5

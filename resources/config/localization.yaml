@@ -24,7 +24,7 @@ localization:
       resolution_m: 0.05
     matcher:
       max_search_m: 1.5
-  velocity_ekf: {}
+  velocity_ekf: {vx_noise_mps_per_sqrt_s: 0.5, vy_noise_mps_per_sqrt_s: 0.5}  # control flies on it: a 0.05 random walk lagged 0.35 s and made the position hold ring
   altitude_estimator:
     accel_noise_mps2_per_sqrt_hz: 0.03  # the IMU is good (50 µg/√Hz); a looser filter follows a hopper's slope
     accel_bias_random_walk_mps2_per_sqrt_s: 0.001  # its bias wanders 0.1 mg/√s; 0 here and in initial_accel_bias_stddev_mps2: the paper's (z, v_z) filter

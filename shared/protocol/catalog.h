@@ -22,18 +22,19 @@ const char* ToString(Channel c);
 enum class Delivery : uint8_t { kPlain, kRequest, kResponse };
 
 //        struct       id  channel     delivery
-#define KESTREL_MESSAGE_CATALOG(X)                 \
-  X(Heartbeat,    1, kTelemetry, kPlain)           \
-  X(LinkStats,    2, kTelemetry, kPlain)           \
-  X(Telemetry,    3, kTelemetry, kPlain)           \
-  X(LaserScan,    4, kBulk,      kPlain)           \
-  X(LocalizationStatus, 5, kTelemetry, kPlain)     \
-  X(Command,     16, kControl,   kRequest)         \
-  X(CommandAck,  17, kControl,   kResponse)        \
-  X(Event,       18, kControl,   kRequest)         \
-  X(ParamGet,    19, kControl,   kRequest)         \
-  X(ParamList,   20, kControl,   kResponse)        \
-  X(ParamSet,    21, kControl,   kRequest)
+#define KESTREL_MESSAGE_CATALOG(X)             \
+  X(Heartbeat, 1, kTelemetry, kPlain)          \
+  X(LinkStats, 2, kTelemetry, kPlain)          \
+  X(Telemetry, 3, kTelemetry, kPlain)          \
+  X(LaserScan, 4, kBulk, kPlain)               \
+  X(LocalizationStatus, 5, kTelemetry, kPlain) \
+  X(CollisionStatus, 6, kTelemetry, kPlain)    \
+  X(Command, 16, kControl, kRequest)           \
+  X(CommandAck, 17, kControl, kResponse)       \
+  X(Event, 18, kControl, kRequest)             \
+  X(ParamGet, 19, kControl, kRequest)          \
+  X(ParamList, 20, kControl, kResponse)        \
+  X(ParamSet, 21, kControl, kRequest)
 
 enum class MessageId : uint16_t {
 #define KESTREL_ID(name, id, channel, delivery) k##name = id,
@@ -47,13 +48,13 @@ using Message = std::variant<KESTREL_MESSAGE_CATALOG(KESTREL_TYPE) std::monostat
 
 template <class T>
 struct MessageTraits;
-#define KESTREL_TRAITS(name, msg_id, msg_channel, msg_delivery)             \
-  template <>                                                               \
-  struct MessageTraits<name> {                                              \
-    static constexpr MessageId kId = MessageId::k##name;                    \
-    static constexpr Channel kChannel = Channel::msg_channel;               \
-    static constexpr Delivery kDelivery = Delivery::msg_delivery;           \
-    static constexpr const char* kName = #name;                             \
+#define KESTREL_TRAITS(name, msg_id, msg_channel, msg_delivery)   \
+  template <>                                                     \
+  struct MessageTraits<name> {                                    \
+    static constexpr MessageId kId = MessageId::k##name;          \
+    static constexpr Channel kChannel = Channel::msg_channel;     \
+    static constexpr Delivery kDelivery = Delivery::msg_delivery; \
+    static constexpr const char* kName = #name;                   \
   };
 KESTREL_MESSAGE_CATALOG(KESTREL_TRAITS)
 #undef KESTREL_TRAITS

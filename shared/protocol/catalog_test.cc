@@ -90,12 +90,36 @@ void Compare(const LocalizationStatus& a, const LocalizationStatus& b, FieldDiff
   d("levels", a.levels, b.levels);
   d("reason", a.reason, b.reason);
 }
+void Compare(const GuardState& a, const GuardState& b, FieldDiff& d, const std::string& prefix) {
+  d(prefix + "kind", a.kind, b.kind);
+  d(prefix + "center_rad", a.center_rad, b.center_rad);
+  d(prefix + "width_rad", a.width_rad, b.width_rad);
+  d(prefix + "clearance_m", a.clearance_m, b.clearance_m);
+  d(prefix + "closing_speed_mps", a.closing_speed_mps, b.closing_speed_mps);
+  d(prefix + "ttc_s", a.ttc_s, b.ttc_s);
+  d(prefix + "level", a.level, b.level);
+  d(prefix + "stale", a.stale, b.stale);
+}
+void Compare(const CollisionStatus& a, const CollisionStatus& b, FieldDiff& d) {
+  d("time_us", a.time_us, b.time_us);
+  d("scan_id", a.scan_id, b.scan_id);
+  d("avoid", a.avoid, b.avoid);
+  d("limiting", a.limiting, b.limiting);
+  d("level", a.level, b.level);
+  d("repulsion_mps", a.repulsion_mps, b.repulsion_mps);
+  d("guards.size", a.guards.size(), b.guards.size());
+  for (size_t i = 0; i < std::min(a.guards.size(), b.guards.size()); ++i) {
+    Compare(a.guards[i], b.guards[i], d, "guards[" + std::to_string(i) + "].");
+  }
+}
 void Compare(const Command& a, const Command& b, FieldDiff& d) {
   d("command_id", a.command_id, b.command_id);
   d("type", a.type, b.type);
   d("velocity_mps", a.velocity_mps, b.velocity_mps);
   d("yaw_rate_radps", a.yaw_rate_radps, b.yaw_rate_radps);
   d("mode", a.mode, b.mode);
+  d("position_m", a.position_m, b.position_m);
+  d("yaw_rad", a.yaw_rad, b.yaw_rad);
 }
 void Compare(const CommandAck& a, const CommandAck& b, FieldDiff& d) {
   d("command_id", a.command_id, b.command_id);
@@ -270,6 +294,9 @@ TEST(CatalogGoldenTest, Command) {
   m.velocity_mps[2] = 0.5f;
   m.yaw_rate_radps = 0.25f;
   m.mode = FlightMode::kLanding;
+  m.position_m[0] = 2.0f;
+  m.position_m[2] = -1.0f;
+  m.yaw_rad = 1.0f;
   const Bytes expected = {
       0x10, 0x00,              // id 16
       0x0D, 0x0C, 0x0B, 0x0A,  // command_id
@@ -279,6 +306,10 @@ TEST(CatalogGoldenTest, Command) {
       0x00, 0x00, 0x00, 0x3F,  // 0.5f
       0x00, 0x00, 0x80, 0x3E,  // yaw rate 0.25f
       0x04,                    // mode: landing
+      0x00, 0x00, 0x00, 0x40,  // position 2.0f
+      0x00, 0x00, 0x00, 0x00,  //          0.0f
+      0x00, 0x00, 0x80, 0xBF,  //         -1.0f
+      0x00, 0x00, 0x80, 0x3F,  // yaw 1.0f
   };
   EXPECT_EQ(Encode(m), expected);
   EXPECT_TRUE(Diff(m, Decode(expected).message).differing().empty());
@@ -401,14 +432,18 @@ struct EnumCase {
 TEST(CatalogDecodeTest, FailsOnEnumOutOfRange) {
   Command command = testing::SampleCommand();
   const std::vector<EnumCase> cases = {
-      {testing::SampleLinkStats(), 2, 3},    // state
-      {testing::SampleTelemetry(), 50, 4},   // mode
-      {command, 6, 6},                       // type
-      {command, 23, 4},                      // mode
-      {testing::SampleCommandAck(), 6, 2},   // result
-      {testing::SampleEvent(), 14, 4},       // severity
+      {testing::SampleLinkStats(), 2, 3},            // state
+      {testing::SampleTelemetry(), 50, 7},           // mode
+      {testing::SampleTelemetry(), 67, 6},           // failsafe
+      {command, 6, 9},                               // type
+      {command, 23, 7},                              // mode
+      {testing::SampleCollisionStatus(), 16, 3},     // level
+      {testing::SampleCollisionStatus(), 29, 2},     // guards[0].kind, after the u32 count
+      {testing::SampleCollisionStatus(), 50, 3},     // guards[0].level
+      {testing::SampleCommandAck(), 6, 2},           // result
+      {testing::SampleEvent(), 14, 4},               // severity
       {testing::SampleLocalizationStatus(), 10, 2},  // state
-      {testing::SampleParamList(1), 19, 2},  // params[0].type, after the 7-byte name
+      {testing::SampleParamList(1), 19, 2},          // params[0].type, after the 7-byte name
   };
   for (const EnumCase& c : cases) {
     SCOPED_TRACE(std::string(InfoOf(c.message).name) + " offset " + std::to_string(c.offset));
@@ -435,7 +470,7 @@ TEST(CatalogDecodeTest, CommandType99IsBadValue) {
 
 TEST(CatalogDecodeTest, UnknownIdIsReported) {
   for (uint16_t id :
-       {uint16_t{0}, uint16_t{6}, uint16_t{15}, uint16_t{22}, kFragmentId, uint16_t{0xFFFF}}) {
+       {uint16_t{0}, uint16_t{7}, uint16_t{15}, uint16_t{22}, kFragmentId, uint16_t{0xFFFF}}) {
     Bytes bytes = {static_cast<uint8_t>(id & 0xFF), static_cast<uint8_t>(id >> 8), 1, 2, 3};
     const DecodeResult r = Decode(bytes);
     EXPECT_TRUE(r.unknown_id) << id;
@@ -459,6 +494,7 @@ TEST(CatalogTest, TableMatchesTheDocumentedCatalog) {
       {3, Channel::kTelemetry, Delivery::kPlain, "Telemetry"},
       {4, Channel::kBulk, Delivery::kPlain, "LaserScan"},
       {5, Channel::kTelemetry, Delivery::kPlain, "LocalizationStatus"},
+      {6, Channel::kTelemetry, Delivery::kPlain, "CollisionStatus"},
       {16, Channel::kControl, Delivery::kRequest, "Command"},
       {17, Channel::kControl, Delivery::kResponse, "CommandAck"},
       {18, Channel::kControl, Delivery::kRequest, "Event"},
@@ -501,8 +537,10 @@ TEST(CatalogTest, NamesEveryEnumValue) {
   EXPECT_STREQ(ToString(Channel::kBulk), "bulk");
   EXPECT_STREQ(ToString(LinkState::kDegraded), "DEGRADED");
   EXPECT_STREQ(ToString(DecodeError::kBadLength), "bad length");
-  for (int i = 0; i <= 6; ++i) EXPECT_STRNE(ToString(static_cast<CommandType>(i)), "unknown");
-  for (int i = 0; i <= 4; ++i) EXPECT_STRNE(ToString(static_cast<FlightMode>(i)), "unknown");
+  for (int i = 0; i <= 9; ++i) EXPECT_STRNE(ToString(static_cast<CommandType>(i)), "unknown");
+  for (int i = 0; i <= 7; ++i) EXPECT_STRNE(ToString(static_cast<FlightMode>(i)), "unknown");
+  for (int i = 0; i <= 6; ++i) EXPECT_STRNE(ToString(static_cast<FailsafeState>(i)), "unknown");
+  for (int i = 0; i <= 3; ++i) EXPECT_STRNE(ToString(static_cast<AlarmLevel>(i)), "unknown");
   for (int i = 0; i <= 4; ++i) EXPECT_STRNE(ToString(static_cast<Severity>(i)), "unknown");
   for (int i = 0; i <= 2; ++i) EXPECT_STRNE(ToString(static_cast<AckResult>(i)), "unknown");
 }

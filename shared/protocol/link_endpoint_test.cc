@@ -512,12 +512,16 @@ TEST(LinkEndpointTest, AuthenticButMalformedPayloadsAreRejectedByReason) {
   LinkPair link;
   const PeerAddress sender{0x0A000009, 777};
   const uint64_t session = 0x5555;
-  uint64_t seq = testing::ProveSession(link.agent(), sender, session, [&] {
-                   for (auto it = link.history().rbegin(); it != link.history().rend(); ++it) {
-                     if (it->to == sender) return it->data;
-                   }
-                   return Bytes{};
-                 }, Time{}) - 1;
+  uint64_t seq = testing::ProveSession(
+                     link.agent(), sender, session,
+                     [&] {
+                       for (auto it = link.history().rbegin(); it != link.history().rend(); ++it) {
+                         if (it->to == sender) return it->data;
+                       }
+                       return Bytes{};
+                     },
+                     Time{}) -
+                 1;
   ASSERT_NE(link.agent().Status(sender), nullptr);
   ASSERT_EQ(link.agent().Status(sender)->datagrams_received, 2u);  // the session is proven
   auto deliver = [&](Channel c, const Bytes& payload) {
@@ -525,7 +529,7 @@ TEST(LinkEndpointTest, AuthenticButMalformedPayloadsAreRejectedByReason) {
   };
   deliver(Channel::kBulk, EncodeToBytes(testing::SampleTelemetry()));
   EXPECT_EQ(Rejected(link.agent(), RejectReason::kWrongChannel), 1u);
-  deliver(Channel::kControl, Bytes{0x06, 0x00, 1, 2});
+  deliver(Channel::kControl, Bytes{0x07, 0x00, 1, 2});
   EXPECT_EQ(Rejected(link.agent(), RejectReason::kUnknownMessage), 1u);
   Bytes command = EncodeToBytes(testing::SampleCommand());
   deliver(Channel::kControl, Bytes(command.begin(), command.end() - 1));

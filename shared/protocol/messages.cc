@@ -6,63 +6,136 @@ namespace kestrel::protocol {
 
 const char* ToString(FlightMode m) {
   switch (m) {
-    case FlightMode::kLanded: return "landed";
-    case FlightMode::kHold: return "hold";
-    case FlightMode::kVelocity: return "velocity";
-    case FlightMode::kTakingOff: return "taking off";
-    case FlightMode::kLanding: return "landing";
+    case FlightMode::kLanded:
+      return "landed";
+    case FlightMode::kHold:
+      return "hold";
+    case FlightMode::kVelocity:
+      return "velocity";
+    case FlightMode::kTakingOff:
+      return "taking off";
+    case FlightMode::kLanding:
+      return "landing";
+    case FlightMode::kGoTo:
+      return "go-to";
+    case FlightMode::kVirtualPoint:
+      return "virtual point";
+    case FlightMode::kReturning:
+      return "returning";
   }
   return "unknown";
 }
 
 const char* ToString(LinkState s) {
   switch (s) {
-    case LinkState::kConnecting: return "CONNECTING";
-    case LinkState::kUp: return "UP";
-    case LinkState::kDegraded: return "DEGRADED";
-    case LinkState::kLost: return "LOST";
+    case LinkState::kConnecting:
+      return "CONNECTING";
+    case LinkState::kUp:
+      return "UP";
+    case LinkState::kDegraded:
+      return "DEGRADED";
+    case LinkState::kLost:
+      return "LOST";
   }
   return "unknown";
 }
 
 const char* ToString(CommandType t) {
   switch (t) {
-    case CommandType::kVelocity: return "velocity";
-    case CommandType::kHold: return "hold";
-    case CommandType::kTakeoff: return "takeoff";
-    case CommandType::kLand: return "land";
-    case CommandType::kSetMode: return "set mode";
-    case CommandType::kTakeControl: return "take control";
-    case CommandType::kReleaseControl: return "release control";
+    case CommandType::kVelocity:
+      return "velocity";
+    case CommandType::kHold:
+      return "hold";
+    case CommandType::kTakeoff:
+      return "takeoff";
+    case CommandType::kLand:
+      return "land";
+    case CommandType::kSetMode:
+      return "set mode";
+    case CommandType::kTakeControl:
+      return "take control";
+    case CommandType::kReleaseControl:
+      return "release control";
+    case CommandType::kGoTo:
+      return "go-to";
+    case CommandType::kVirtualPoint:
+      return "virtual point";
+    case CommandType::kReturnHome:
+      return "return home";
+  }
+  return "unknown";
+}
+
+const char* ToString(FailsafeState s) {
+  switch (s) {
+    case FailsafeState::kNominal:
+      return "nominal";
+    case FailsafeState::kLinkLostHold:
+      return "link lost: holding";
+    case FailsafeState::kLinkLostLanding:
+      return "link lost: landing";
+    case FailsafeState::kLinkLostReturning:
+      return "link lost: returning";
+    case FailsafeState::kBatteryCritical:
+      return "battery critical";
+    case FailsafeState::kLocalizationLost:
+      return "localization lost: holding";
+    case FailsafeState::kNoScan:
+      return "no laser scan: holding";
+  }
+  return "unknown";
+}
+
+const char* ToString(AlarmLevel l) {
+  switch (l) {
+    case AlarmLevel::kClear:
+      return "clear";
+    case AlarmLevel::kCaution:
+      return "caution";
+    case AlarmLevel::kWarning:
+      return "warning";
+    case AlarmLevel::kDanger:
+      return "danger";
   }
   return "unknown";
 }
 
 const char* ToString(AckResult r) {
   switch (r) {
-    case AckResult::kAccepted: return "accepted";
-    case AckResult::kRefused: return "refused";
-    case AckResult::kFailed: return "failed";
+    case AckResult::kAccepted:
+      return "accepted";
+    case AckResult::kRefused:
+      return "refused";
+    case AckResult::kFailed:
+      return "failed";
   }
   return "unknown";
 }
 
 const char* ToString(Severity s) {
   switch (s) {
-    case Severity::kDebug: return "debug";
-    case Severity::kInfo: return "info";
-    case Severity::kWarning: return "warning";
-    case Severity::kError: return "error";
-    case Severity::kCritical: return "critical";
+    case Severity::kDebug:
+      return "debug";
+    case Severity::kInfo:
+      return "info";
+    case Severity::kWarning:
+      return "warning";
+    case Severity::kError:
+      return "error";
+    case Severity::kCritical:
+      return "critical";
   }
   return "unknown";
 }
 
 const char* ToString(LocalizationState s) {
   switch (s) {
-    case LocalizationState::kOk: return "ok";
-    case LocalizationState::kDegraded: return "degraded";
-    case LocalizationState::kLost: return "lost";
+    case LocalizationState::kOk:
+      return "ok";
+    case LocalizationState::kDegraded:
+      return "degraded";
+    case LocalizationState::kLost:
+      return "lost";
   }
   return "unknown";
 }

@@ -12,8 +12,17 @@
 namespace kestrel::protocol {
 
 // Flight modes as the agent reports and accepts them.
-enum class FlightMode : uint8_t { kLanded = 0, kHold = 1, kVelocity = 2, kTakingOff = 3, kLanding = 4 };
-inline bool IsValid(FlightMode m) { return static_cast<uint8_t>(m) <= 4; }
+enum class FlightMode : uint8_t {
+  kLanded = 0,
+  kHold = 1,
+  kVelocity = 2,  // following the operator's body-frame velocity (joystick directions)
+  kTakingOff = 3,
+  kLanding = 4,
+  kGoTo = 5,          // flying to a position and heading
+  kVirtualPoint = 6,  // following the point the operator moves
+  kReturning = 7,     // flying back to the takeoff point along the flown path, then landing
+};
+inline bool IsValid(FlightMode m) { return static_cast<uint8_t>(m) <= 7; }
 const char* ToString(FlightMode m);
 
 // Link states, CONNECTING until the first valid datagram.
@@ -21,55 +30,85 @@ enum class LinkState : uint8_t { kConnecting = 0, kUp = 1, kDegraded = 2, kLost 
 inline bool IsValid(LinkState s) { return static_cast<uint8_t>(s) <= 3; }
 const char* ToString(LinkState s);
 
+// What the agent's failsafes are doing; kNominal when the operator (or a mission) is in charge.
+enum class FailsafeState : uint8_t {
+  kNominal = 0,
+  kLinkLostHold = 1,  // the controlling OCU went silent: holding until it returns or time runs out
+  kLinkLostLanding = 2,    // still no link: landing where it is
+  kLinkLostReturning = 3,  // still no link: flying back to the takeoff point
+  kBatteryCritical = 4,    // returning or landing on a critical battery
+  kLocalizationLost = 5,   // holding on the velocity estimate and the range sensors
+  kNoScan = 6,             // no valid laser scan for too long: holding
+};
+inline bool IsValid(FailsafeState s) { return static_cast<uint8_t>(s) <= 6; }
+const char* ToString(FailsafeState s);
+
 // Sent by each side at 10 Hz; the echo fields let the peer measure the round trip, and the
 // challenge fields prove that a new session is live rather than a recording played back.
 struct Heartbeat {
-  uint64_t sender_time_us = 0;       // sender's clock when sent
-  uint64_t echo_time_us = 0;         // sender_time_us of the last heartbeat received from the peer
-  uint32_t echo_hold_us = 0;         // how long that heartbeat was held before this echo
-  uint8_t has_control = 0;           // agent to OCU: 1 when this OCU holds the control lease
-  uint64_t challenge = 0;            // random, per peer: the peer's sessions must echo it
-  uint64_t challenge_response = 0;   // the peer's challenge, echoed
+  uint64_t sender_time_us = 0;      // sender's clock when sent
+  uint64_t echo_time_us = 0;        // sender_time_us of the last heartbeat received from the peer
+  uint32_t echo_hold_us = 0;        // how long that heartbeat was held before this echo
+  uint8_t has_control = 0;          // agent to OCU: 1 when this OCU holds the control lease
+  uint64_t challenge = 0;           // random, per peer: the peer's sessions must echo it
+  uint64_t challenge_response = 0;  // the peer's challenge, echoed
 
   template <class S, class F>
   static void Fields(S& s, F& f) {
-    f(s.sender_time_us); f(s.echo_time_us); f(s.echo_hold_us); f(s.has_control);
-    f(s.challenge); f(s.challenge_response);
+    f(s.sender_time_us);
+    f(s.echo_time_us);
+    f(s.echo_hold_us);
+    f(s.has_control);
+    f(s.challenge);
+    f(s.challenge_response);
   }
 };
 
 // One side's view of the link to its peer, sent at 1 Hz.
 struct LinkStats {
   LinkState state = LinkState::kConnecting;
-  float rtt_ms = 0;                  // smoothed round-trip time
-  float loss_percent = 0;            // datagrams lost over the last second, from sequence gaps
+  float rtt_ms = 0;                     // smoothed round-trip time
+  float loss_percent = 0;               // datagrams lost over the last second, from sequence gaps
   float rx_bytes_per_s[3] = {0, 0, 0};  // per channel: control, telemetry, bulk
   float tx_bytes_per_s[3] = {0, 0, 0};
-  uint32_t rejected_datagrams = 0;   // total rejected since the session began, all reasons
+  uint32_t rejected_datagrams = 0;  // total rejected since the session began, all reasons
 
   template <class S, class F>
   static void Fields(S& s, F& f) {
-    f(s.state); f(s.rtt_ms); f(s.loss_percent); f(s.rx_bytes_per_s); f(s.tx_bytes_per_s);
+    f(s.state);
+    f(s.rtt_ms);
+    f(s.loss_percent);
+    f(s.rx_bytes_per_s);
+    f(s.tx_bytes_per_s);
     f(s.rejected_datagrams);
   }
 };
 
 // The vehicle's state, sent by the agent at the telemetry rate (20 Hz by default).
 struct Telemetry {
-  uint64_t time_us = 0;              // vehicle time of the estimate
-  float position_m[3] = {0, 0, 0};   // world frame x, y, z
-  float velocity_mps[3] = {0, 0, 0}; // world frame
-  float attitude_rad[3] = {0, 0, 0}; // roll, pitch, yaw
-  float altitude_m = 0;              // above the ground below the vehicle
+  uint64_t time_us = 0;               // vehicle time of the estimate
+  float position_m[3] = {0, 0, 0};    // world frame x, y, z
+  float velocity_mps[3] = {0, 0, 0};  // world frame
+  float attitude_rad[3] = {0, 0, 0};  // roll, pitch, yaw
+  float altitude_m = 0;               // above the ground below the vehicle
   FlightMode mode = FlightMode::kLanded;
   float battery_v = 0;
   float battery_percent = 0;
-  uint64_t last_command_time_us = 0; // vehicle time of the last accepted operator command
+  uint64_t last_command_time_us = 0;  // vehicle time of the last accepted operator command
+  FailsafeState failsafe = FailsafeState::kNominal;
 
   template <class S, class F>
   static void Fields(S& s, F& f) {
-    f(s.time_us); f(s.position_m); f(s.velocity_mps); f(s.attitude_rad); f(s.altitude_m);
-    f(s.mode); f(s.battery_v); f(s.battery_percent); f(s.last_command_time_us);
+    f(s.time_us);
+    f(s.position_m);
+    f(s.velocity_mps);
+    f(s.attitude_rad);
+    f(s.altitude_m);
+    f(s.mode);
+    f(s.battery_v);
+    f(s.battery_percent);
+    f(s.last_command_time_us);
+    f(s.failsafe);
   }
 };
 
@@ -81,73 +120,153 @@ const char* ToString(LocalizationState s);
 struct LocalizationStatus {
   uint64_t time_us = 0;
   LocalizationState state = LocalizationState::kOk;
-  float effective_sample_size = 0;    // of the SLAM particles, 1..particles
-  float association_rate = 0;         // extracted wall lines matched to the map, 0..1
-  float scan_match_score = 0;         // laser points explained by the map, 0..1
-  float position_sigma_m = 0;         // planar, one sigma
+  float effective_sample_size = 0;  // of the SLAM particles, 1..particles
+  float association_rate = 0;       // extracted wall lines matched to the map, 0..1
+  float scan_match_score = 0;       // laser points explained by the map, 0..1
+  float position_sigma_m = 0;       // planar, one sigma
   float yaw_sigma_rad = 0;
   float altitude_sigma_m = 0;
-  uint16_t landmarks = 0;             // walls in the map
-  uint16_t levels = 0;                // ground and ceiling levels in the altitude map
-  std::string reason;                 // why degraded or lost; empty when ok
+  uint16_t landmarks = 0;  // walls in the map
+  uint16_t levels = 0;     // ground and ceiling levels in the altitude map
+  std::string reason;      // why degraded or lost; empty when ok
 
   template <class S, class F>
   static void Fields(S& s, F& f) {
-    f(s.time_us); f(s.state); f(s.effective_sample_size); f(s.association_rate);
-    f(s.scan_match_score); f(s.position_sigma_m); f(s.yaw_sigma_rad); f(s.altitude_sigma_m);
-    f(s.landmarks); f(s.levels); f(s.reason);
+    f(s.time_us);
+    f(s.state);
+    f(s.effective_sample_size);
+    f(s.association_rate);
+    f(s.scan_match_score);
+    f(s.position_sigma_m);
+    f(s.yaw_sigma_rad);
+    f(s.altitude_sigma_m);
+    f(s.landmarks);
+    f(s.levels);
+    f(s.reason);
   }
 };
 
 // One planar laser scan. Ranges are millimetres; two codes mark beams without a usable range.
 struct LaserScan {
-  static constexpr uint16_t kNoReturn = 0;        // no echo, NaN, or rejected reading
+  static constexpr uint16_t kNoReturn = 0;          // no echo, NaN, or rejected reading
   static constexpr uint16_t kBeyondRange = 0xFFFF;  // farther than range_max_m
   static constexpr uint16_t kMaxValidMm = 0xFFFE;
 
-  uint64_t time_us = 0;              // vehicle time of the first beam
+  uint64_t time_us = 0;  // vehicle time of the first beam
   uint32_t scan_id = 0;
-  float angle_min_rad = 0;           // bearing of beam 0, counter-clockwise from the vehicle's x axis
+  float angle_min_rad = 0;  // bearing of beam 0, counter-clockwise from the vehicle's x axis
   float angle_increment_rad = 0;
   float range_min_m = 0;
   float range_max_m = 0;
   std::vector<uint16_t> ranges_mm;
 
-  // Encodes a range in metres, mapping NaN and non-positive to kNoReturn and far ranges to kBeyondRange.
+  // Encodes a range in metres, mapping NaN and non-positive to kNoReturn and far ranges to
+  // kBeyondRange.
   static uint16_t EncodeRange(float range_m, float range_max_m);
   // Returns beam i's range in metres, or nothing when the beam has no usable range.
   std::optional<float> RangeMeters(size_t i) const;
 
   template <class S, class F>
   static void Fields(S& s, F& f) {
-    f(s.time_us); f(s.scan_id); f(s.angle_min_rad); f(s.angle_increment_rad); f(s.range_min_m);
-    f(s.range_max_m); f(s.ranges_mm);
+    f(s.time_us);
+    f(s.scan_id);
+    f(s.angle_min_rad);
+    f(s.angle_increment_rad);
+    f(s.range_min_m);
+    f(s.range_max_m);
+    f(s.ranges_mm);
+  }
+};
+
+// Collision alarm levels, lowest first. kCaution: time to collision under TTC_max; kWarning: half
+// of it, or close; kDanger: about to touch, or closer than the minimum distance (agent/safety/).
+enum class AlarmLevel : uint8_t { kClear = 0, kCaution = 1, kWarning = 2, kDanger = 3 };
+inline bool IsValid(AlarmLevel l) { return static_cast<uint8_t>(l) <= 3; }
+const char* ToString(AlarmLevel l);
+
+enum class GuardKind : uint8_t { kLaserSector = 0, kUp = 1, kDown = 2 };
+inline bool IsValid(GuardKind k) { return static_cast<uint8_t>(k) <= 2; }
+
+// One guarded direction: a sector of the laser, or the up or down range sensor.
+struct GuardState {
+  GuardKind kind = GuardKind::kLaserSector;
+  float center_rad = 0;  // laser sectors: bearing of the centre, counter-clockwise from forward
+  float width_rad = 0;
+  float clearance_m = -1;       // hull to the nearest obstacle; negative: no data
+  float closing_speed_mps = 0;  // positive when approaching
+  float ttc_s = -1;             // time to collision; negative: not closing
+  AlarmLevel level = AlarmLevel::kClear;
+  uint8_t stale = 0;  // 1: no fresh data (counted as blocked)
+
+  template <class S, class F>
+  static void Fields(S& s, F& f) {
+    f(s.kind);
+    f(s.center_rad);
+    f(s.width_rad);
+    f(s.clearance_m);
+    f(s.closing_speed_mps);
+    f(s.ttc_s);
+    f(s.level);
+    f(s.stale);
+  }
+};
+
+// The collision guard's view, sent with the scan that changed an alarm and at the telemetry rate.
+struct CollisionStatus {
+  uint64_t time_us = 0;  // vehicle time of the scan it was computed from
+  uint32_t scan_id = 0;
+  uint8_t avoid = 0;                      // 1: AVOID (the agent corrects the motion); 0: ALARM only
+  uint8_t limiting = 0;                   // 1: the commanded velocity is being limited
+  AlarmLevel level = AlarmLevel::kClear;  // the highest of the guards
+  float repulsion_mps[2] = {0, 0};        // the paper's v_TOT, body frame (forward, left)
+  std::vector<GuardState> guards;         // laser sectors in bearing order, then up and down
+
+  template <class S, class F>
+  static void Fields(S& s, F& f) {
+    f(s.time_us);
+    f(s.scan_id);
+    f(s.avoid);
+    f(s.limiting);
+    f(s.level);
+    f(s.repulsion_mps);
+    f(s.guards);
   }
 };
 
 enum class CommandType : uint8_t {
-  kVelocity = 0,       // body-frame velocity setpoint; expires after the deadman time
+  kVelocity = 0,  // body-frame velocity setpoint; expires after the deadman time
   kHold = 1,
   kTakeoff = 2,
   kLand = 3,
   kSetMode = 4,
-  kTakeControl = 5,    // ask for the control lease
+  kTakeControl = 5,  // ask for the control lease
   kReleaseControl = 6,
+  kGoTo = 7,          // fly to position_m with heading yaw_rad
+  kVirtualPoint = 8,  // follow the point position_m, yaw_rad (resent as the operator moves it)
+  kReturnHome = 9,    // fly back to the takeoff point along the flown path and land
 };
-inline bool IsValid(CommandType t) { return static_cast<uint8_t>(t) <= 6; }
+inline bool IsValid(CommandType t) { return static_cast<uint8_t>(t) <= 9; }
 const char* ToString(CommandType t);
 
 // An operator command; acknowledged by a CommandAck with the same command_id.
 struct Command {
-  uint32_t command_id = 0;           // set by the link, unique per sender session
+  uint32_t command_id = 0;  // set by the link, unique per sender session
   CommandType type = CommandType::kHold;
-  float velocity_mps[3] = {0, 0, 0}; // body frame: forward, left, up
-  float yaw_rate_radps = 0;          // counter-clockwise
+  float velocity_mps[3] = {0, 0, 0};    // body frame: forward, left, up
+  float yaw_rate_radps = 0;             // counter-clockwise
   FlightMode mode = FlightMode::kHold;  // for kSetMode
+  float position_m[3] = {0, 0, 0};      // world frame, for kGoTo and kVirtualPoint
+  float yaw_rad = 0;                    // heading to hold there, counter-clockwise from world x
 
   template <class S, class F>
   static void Fields(S& s, F& f) {
-    f(s.command_id); f(s.type); f(s.velocity_mps); f(s.yaw_rate_radps); f(s.mode);
+    f(s.command_id);
+    f(s.type);
+    f(s.velocity_mps);
+    f(s.yaw_rate_radps);
+    f(s.mode);
+    f(s.position_m);
+    f(s.yaw_rad);
   }
 };
 
@@ -163,7 +282,9 @@ struct CommandAck {
 
   template <class S, class F>
   static void Fields(S& s, F& f) {
-    f(s.command_id); f(s.result); f(s.reason);
+    f(s.command_id);
+    f(s.result);
+    f(s.reason);
   }
 };
 
@@ -173,14 +294,17 @@ const char* ToString(Severity s);
 
 // Something the operator should know about; delivered reliably (acknowledged by the OCU).
 struct Event {
-  uint32_t command_id = 0;           // request id, set by the link
+  uint32_t command_id = 0;  // request id, set by the link
   uint64_t time_us = 0;
   Severity severity = Severity::kInfo;
   std::string text;
 
   template <class S, class F>
   static void Fields(S& s, F& f) {
-    f(s.command_id); f(s.time_us); f(s.severity); f(s.text);
+    f(s.command_id);
+    f(s.time_us);
+    f(s.severity);
+    f(s.text);
   }
 };
 
@@ -191,7 +315,8 @@ struct ParamGet {
 
   template <class S, class F>
   static void Fields(S& s, F& f) {
-    f(s.command_id); f(s.name);
+    f(s.command_id);
+    f(s.name);
   }
 };
 
@@ -211,19 +336,26 @@ struct ParamInfo {
 
   template <class S, class F>
   static void Fields(S& s, F& f) {
-    f(s.name); f(s.type); f(s.value); f(s.min); f(s.max); f(s.unit); f(s.description);
+    f(s.name);
+    f(s.type);
+    f(s.value);
+    f(s.min);
+    f(s.max);
+    f(s.unit);
+    f(s.description);
     f(s.settable_in_flight);
   }
 };
 
 // The answer to ParamGet.
 struct ParamList {
-  uint32_t command_id = 0;           // the ParamGet's id
+  uint32_t command_id = 0;  // the ParamGet's id
   std::vector<ParamInfo> params;
 
   template <class S, class F>
   static void Fields(S& s, F& f) {
-    f(s.command_id); f(s.params);
+    f(s.command_id);
+    f(s.params);
   }
 };
 
@@ -235,7 +367,9 @@ struct ParamSet {
 
   template <class S, class F>
   static void Fields(S& s, F& f) {
-    f(s.command_id); f(s.name); f(s.value);
+    f(s.command_id);
+    f(s.name);
+    f(s.value);
   }
 };
 

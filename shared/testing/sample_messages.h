@@ -55,6 +55,7 @@ inline protocol::Telemetry SampleTelemetry() {
   m.battery_v = 11.7f;
   m.battery_percent = 64.5f;
   m.last_command_time_us = 987650000ull;
+  m.failsafe = protocol::FailsafeState::kLinkLostReturning;
   return m;
 }
 
@@ -95,6 +96,30 @@ inline protocol::LocalizationStatus SampleLocalizationStatus() {
   return m;
 }
 
+inline protocol::CollisionStatus SampleCollisionStatus() {
+  protocol::CollisionStatus m;
+  m.time_us = 8888888ull;
+  m.scan_id = 4711;
+  m.avoid = 1;
+  m.limiting = 1;
+  m.level = protocol::AlarmLevel::kWarning;
+  m.repulsion_mps[0] = -0.25f;
+  m.repulsion_mps[1] = 0.125f;
+  for (int i = 0; i < 3; ++i) {
+    protocol::GuardState g;
+    g.kind = static_cast<protocol::GuardKind>(i);
+    g.center_rad = 0.5f * static_cast<float>(i + 1);
+    g.width_rad = 0.785f;
+    g.clearance_m = 1.25f + static_cast<float>(i);
+    g.closing_speed_mps = 0.5f;
+    g.ttc_s = 2.5f;
+    g.level = protocol::AlarmLevel::kCaution;
+    g.stale = 1;
+    m.guards.push_back(g);
+  }
+  return m;
+}
+
 inline protocol::Command SampleCommand() {
   protocol::Command m;
   m.command_id = 31337;
@@ -104,6 +129,10 @@ inline protocol::Command SampleCommand() {
   m.velocity_mps[2] = 0.125f;
   m.yaw_rate_radps = -0.75f;
   m.mode = protocol::FlightMode::kLanding;
+  m.position_m[0] = 2.5f;
+  m.position_m[1] = -1.0f;
+  m.position_m[2] = 6.5f;
+  m.yaw_rad = 1.5f;
   return m;
 }
 
@@ -162,9 +191,10 @@ inline protocol::ParamSet SampleParamSet() {
 
 // One sample of every message in the catalog, in catalog order.
 inline std::vector<protocol::Message> SampleMessages() {
-  return {SampleHeartbeat(), SampleLinkStats(),  SampleTelemetry(), SampleLaserScan(5),
-          SampleLocalizationStatus(), SampleCommand(),   SampleCommandAck(), SampleEvent(),     SampleParamGet(),
-          SampleParamList(), SampleParamSet()};
+  return {SampleHeartbeat(),  SampleLinkStats(),          SampleTelemetry(),
+          SampleLaserScan(5), SampleLocalizationStatus(), SampleCollisionStatus(),
+          SampleCommand(),    SampleCommandAck(),         SampleEvent(),
+          SampleParamGet(),   SampleParamList(),          SampleParamSet()};
 }
 
 }  // namespace kestrel::testing

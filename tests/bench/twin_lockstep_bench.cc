@@ -31,7 +31,7 @@ void BM_TwinLockstepBoilerSensorSuite(benchmark::State& state) {
     state.SkipWithError(error.c_str());
     return;
   }
-  agent::control::VelocityController controller{agent::control::VelocityControllerOptions{}};
+  agent::control::VelocityLoop controller{agent::control::VelocityLoopOptions{}};
   const double target_z = twin->truth().position_world.z() + 1.5;
   Time now{};
   uint64_t scans = 0;
@@ -42,8 +42,14 @@ void BM_TwinLockstepBoilerSensorSuite(benchmark::State& state) {
       twin->AdvanceTo(now);
       const agent::sim::BodyState& s = twin->truth();
       const Eigen::Vector3d v_set(0, 0, std::clamp(target_z - s.position_world.z(), -0.5, 0.5));
-      twin->flight_controller().Command(controller.Update(
-          v_set, 0, s.velocity_world, s.yaw_rad, twin->flight_controller().Status(), 0.005));
+      const agent::drivers::FlightControllerStatus fc = twin->flight_controller().Status();
+      agent::control::VehicleState vs;  // the truth: this measures the twin, not the estimate
+      vs.velocity_mps = s.velocity_world;
+      vs.yaw_rad = s.yaw_rad;
+      vs.roll_rad = fc.roll_rad;
+      vs.pitch_rad = fc.pitch_rad;
+      vs.on_ground = fc.on_ground;
+      twin->flight_controller().Command(controller.Update({v_set, 0}, vs, fc, 0.005));
       while (twin->laser().TakeScan()) ++scans;
       benchmark::DoNotOptimize(twin->imu().TakeSamples());
       benchmark::DoNotOptimize(twin->range_down().TakeReading());

@@ -1,0 +1,197 @@
+// Collision avoidance in the twin, in lockstep: the agent flies on its own estimate toward tube
+// walls, into a corner, at the banister and against a moving cart, with the operator's joystick
+// held forward (velocity commands at 20 Hz, as the OCU sends them). AVOID mode: no contact and the
+// hull never nearer than d_min to anything. ALARM mode: the alarm reaches the link no later than
+// one scan after the true time to collision drops under TTC_max. Hovering near a wall raises no
+// alarm above the lowest level.
+//
+// Each scenario runs KESTREL_AVOIDANCE_SEEDS seeds: 5 in the test suite, 50 as the evaluation
+// (`KESTREL_AVOIDANCE_SEEDS=50 ctest -L avoidance`, README); one ctest entry per scenario.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+
+#include "agent/app/agent.h"
+#include "shared/testing/test_files.h"
+
+namespace kestrel {
+namespace {
+
+using agent::app::Agent;
+using agent::app::AgentParamSpecs;
+using agent::app::AgentSetup;
+using agent::app::ParamStore;
+
+int Seeds() {
+  const char* v = std::getenv("KESTREL_AVOIDANCE_SEEDS");
+  return v ? std::max(1, std::atoi(v)) : 5;
+}
+
+struct Scenario {
+  std::string name;
+  std::string world;        // resources/worlds/NAME.yaml
+  Eigen::Vector3d start_m;  // body centre, airborne
+  double yaw_deg;
+  Eigen::Vector2d velocity_body_mps;  // what the operator holds the stick at
+  double duration_s;                  // of the push, after a second of hovering
+  // Take off from the world's start (the platform) and go to start_m first: the altitude filter
+  // then knows its accelerometer bias, as in a real flight.
+  bool from_takeoff = false;
+};
+
+struct Outcome {
+  size_t contacts = 0;
+  double min_clearance_m = 1e9;
+  double max_speed_mps = 0;  // truth, horizontal, over the push
+  std::string first_contact;
+};
+
+std::unique_ptr<Agent> MakeAgent(const Scenario& s, uint64_t seed, bool avoid, bool serve_link,
+                                 protocol::Key key = {}) {
+  ParamStore params(AgentParamSpecs());
+  EXPECT_EQ(params.Set("control.max_speed_mps", 2.0, true), "");
+  EXPECT_EQ(params.Set("collision.mode", avoid ? 1 : 0, true), "");
+  if (serve_link) {
+    EXPECT_EQ(params.Set("link.port", 0, true), "");
+  }
+  AgentSetup setup;
+  setup.world_path = testing::SourcePath("resources/worlds/" + s.world + ".yaml");
+  setup.seed = seed;
+  setup.serve_link = serve_link;
+  setup.bind_address = "127.0.0.1";
+  setup.key = key;
+  setup.log = [](const std::string&) {};
+  if (!s.from_takeoff) {
+    agent::sim::StartPose start;
+    start.position_m = s.start_m;
+    start.yaw_rad = s.yaw_deg * M_PI / 180;
+    setup.start = start;
+  }
+  std::string error;
+  auto a = Agent::Create(setup, std::move(params), &error);
+  EXPECT_TRUE(a) << error;
+  return a;
+}
+
+protocol::Command Stick(const Eigen::Vector2d& v) {
+  protocol::Command c;
+  c.type = protocol::CommandType::kVelocity;
+  c.velocity_mps[0] = static_cast<float>(v.x());
+  c.velocity_mps[1] = static_cast<float>(v.y());
+  return c;
+}
+
+// Hovers a second, then holds the stick for the scenario's duration, then lets go for two seconds.
+Outcome Fly(const Scenario& s, uint64_t seed) {
+  Outcome out;
+  auto a = MakeAgent(s, seed, /*avoid=*/true, /*serve_link=*/false);
+  if (!a) return out;
+  Time now{};
+  int tick = 0;
+  if (s.from_takeoff) {
+    // Take off, then go to the scenario's start with the onboard go-to.
+    protocol::Command c;
+    c.type = protocol::CommandType::kTakeoff;
+    EXPECT_EQ(a->ExecuteCommand(c, now), "");
+    auto run_while = [&](protocol::FlightMode mode, double limit_s) {
+      for (int k = 0; k < limit_s * 200 && a->mode() == mode; ++k)
+        a->RunUntil(Seconds(++tick * 0.005));
+    };
+    run_while(protocol::FlightMode::kTakingOff, 15);
+    c.type = protocol::CommandType::kGoTo;
+    for (int i = 0; i < 3; ++i) c.position_m[i] = static_cast<float>(s.start_m[i]);
+    c.yaw_rad = static_cast<float>(s.yaw_deg * M_PI / 180);
+    EXPECT_EQ(a->ExecuteCommand(c, Seconds(tick * 0.005)), "");
+    run_while(protocol::FlightMode::kGoTo, 30);
+    EXPECT_EQ(a->mode(), protocol::FlightMode::kHold) << s.name << " seed " << seed;
+  }
+  const int push_end = static_cast<int>((1.0 + s.duration_s) * 200);
+  const int end = push_end + 400;
+  for (int i = 1; i <= end; ++i) {
+    now = Seconds((tick + i) * 0.005);
+    if (i >= 200 && i < push_end && i % 10 == 0) {
+      const std::string r = a->ExecuteCommand(Stick(s.velocity_body_mps), now);
+      EXPECT_EQ(r, "") << s.name << " seed " << seed;
+    }
+    a->RunUntil(now);
+    if (i >= 200)
+      out.max_speed_mps =
+          std::max(out.max_speed_mps, a->twin().truth().velocity_world.head<2>().norm());
+  }
+  const auto& contacts = a->twin().dynamics().contacts();
+  out.contacts = contacts.size();
+  if (!contacts.empty())
+    out.first_contact =
+        contacts.front().what + " at " + std::to_string(ToSeconds(contacts.front().time)) + " s";
+  out.min_clearance_m = a->twin().dynamics().min_clearance_m();
+  return out;
+}
+
+const Eigen::Vector2d kForward(1, 0);
+
+// The boiler's y_min tube wall is at y ≈ 0.06 m (the tubes' crest); the vehicle flies at 8 m, well
+// above the platform and its banister, facing -y (yaw -90°). Starting distances leave room to reach
+// the commanded speed.
+std::vector<Scenario> Scenarios() {
+  return {
+      {"HeadOn05", "boiler", {3.8, 3.0, 8.0}, -90, 0.5 * kForward, 8},
+      {"HeadOn10", "boiler", {3.8, 4.5, 8.0}, -90, 1.0 * kForward, 7},
+      {"HeadOn20", "boiler", {3.8, 8.5, 8.0}, -90, 2.0 * kForward, 7},
+      // 45° to the wall: forward and right at once, the nose toward -y.
+      {"Oblique05",
+       "boiler",
+       {3.8, 3.0, 8.0},
+       -90,
+       0.5 * Eigen::Vector2d(M_SQRT1_2, -M_SQRT1_2),
+       8},
+      {"Oblique10",
+       "boiler",
+       {2.8, 4.5, 8.0},
+       -90,
+       1.0 * Eigen::Vector2d(M_SQRT1_2, -M_SQRT1_2),
+       7},
+      {"Oblique20",
+       "boiler",
+       {6.5, 8.5, 8.0},
+       -90,
+       2.0 * Eigen::Vector2d(M_SQRT1_2, -M_SQRT1_2),
+       7},
+      // Into the x_min / y_min corner, nose first.
+      {"Corner10", "boiler", {3.0, 3.0, 8.0}, -135, 1.0 * kForward, 7},
+      // From the platform over the banister's top rail (6.02 m), the hull 0.53 m above it, then on
+      // over the hopper to the y_max wall: the down sensor passes over the rail, the posts and the
+      // platform's edge, and neither the altitude nor the floor guard may pull the hull within
+      // d_min of the rail. (Flown between the rails instead, a climb of a few centimetres puts the
+      // laser's plane above the top rail and the hull into it: no sensor on board sees a thin rail
+      // from there.)
+      {"Banister05", "boiler", {3.8, 5.3, 6.65}, 90, 0.5 * kForward, 12, true},
+      // Down the multifloor corridor toward the cart, which comes the other way at 0.4 m/s.
+      {"MovingCart05", "multifloor", {1.5, 6.0, 0.8}, 0, 0.5 * kForward, 10},
+  };
+}
+
+class AvoidanceTest : public ::testing::TestWithParam<Scenario> {};
+
+TEST_P(AvoidanceTest, NoContactAndNeverCloserThanDmin) {
+  const Scenario& s = GetParam();
+  const int seeds = Seeds();
+  double worst = 1e9;
+  for (int seed = 1; seed <= seeds; ++seed) {
+    const Outcome o = Fly(s, static_cast<uint64_t>(seed));
+    EXPECT_EQ(o.contacts, 0u) << s.name << " seed " << seed << ": " << o.first_contact;
+    EXPECT_GE(o.min_clearance_m, 0.5) << s.name << " seed " << seed;
+    // It did fly toward the obstacle, at the speed asked (within the loop's overshoot).
+    EXPECT_GE(o.max_speed_mps, 0.8 * s.velocity_body_mps.norm()) << s.name << " seed " << seed;
+    worst = std::min(worst, o.min_clearance_m);
+  }
+  RecordProperty("worst_min_clearance_m", std::to_string(worst));
+  std::printf("%s: %d seeds, worst minimum clearance %.3f m\n", s.name.c_str(), seeds, worst);
+}
+
+INSTANTIATE_TEST_SUITE_P(Twin, AvoidanceTest, ::testing::ValuesIn(Scenarios()),
+                         [](const ::testing::TestParamInfo<Scenario>& i) { return i.param.name; });
+
+}  // namespace
+}  // namespace kestrel
