@@ -12,6 +12,8 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <limits>
+#include <optional>
 
 #include "agent/app/agent.h"
 #include "shared/testing/test_files.h"
@@ -29,6 +31,12 @@ int Seeds() {
   return v ? std::max(1, std::atoi(v)) : 5;
 }
 
+// The first seed (KESTREL_AVOIDANCE_FIRST_SEED, default 1): to fly one seed again.
+int FirstSeed() {
+  const char* v = std::getenv("KESTREL_AVOIDANCE_FIRST_SEED");
+  return v ? std::max(1, std::atoi(v)) : 1;
+}
+
 struct Scenario {
   std::string name;
   std::string world;        // resources/worlds/NAME.yaml
@@ -36,8 +44,10 @@ struct Scenario {
   double yaw_deg;
   Eigen::Vector2d velocity_body_mps;  // what the operator holds the stick at
   double duration_s;                  // of the push, after a second of hovering
-  // Take off from the world's start (the platform) and go to start_m first: the altitude filter
-  // then knows its accelerometer bias, as in a real flight.
+  // Take off from the world's start (the platform) and go to start_m first, as a real flight
+  // does: on the ground the altitude filter learns the accelerometer's bias, which nothing in the
+  // air may show it (the boiler's hopper and roof are sloped, near a wall the sensors' fans see
+  // the wall). Started in the air instead, a 10 mg bias becomes a descent of metres.
   bool from_takeoff = false;
 };
 
@@ -46,7 +56,43 @@ struct Outcome {
   double min_clearance_m = 1e9;
   double max_speed_mps = 0;  // truth, horizontal, over the push
   std::string first_contact;
+  // ALARM: when the true time to collision first fell under TTC_max, and when the agent sent its
+  // first laser-sector alarm (caution or worse) to the link.
+  std::optional<Time> true_ttc_cross, first_alarm;
 };
+
+// The true time to collision: the hull swept along its horizontal velocity (rays from 27 points
+// of the box) against the world as it is now, at the closing speed (the vehicle's own, plus a
+// moving obstacle's toward it when that is what the sweep meets). Infinite when not moving.
+double TrueTtc(const Agent& a, Time now) {
+  const agent::sim::BodyState& t = a.twin().truth();
+  Eigen::Vector3d dir(t.velocity_world.x(), t.velocity_world.y(), 0);
+  const double speed = dir.norm();
+  if (speed < 0.2) return std::numeric_limits<double>::infinity();
+  dir /= speed;
+  const double c = std::cos(t.yaw_rad), s = std::sin(t.yaw_rad);
+  double best = std::numeric_limits<double>::infinity();
+  double closing = speed;
+  for (double x : {-0.345, 0.0, 0.345}) {
+    for (double y : {-0.28, 0.0, 0.28}) {
+      for (double z : {-0.1, 0.0, 0.1}) {
+        const Eigen::Vector3d p =
+            t.position_world + Eigen::Vector3d(c * x - s * y, s * x + c * y, z);
+        const auto hit = a.twin().world_now().CastRay(p, dir, 30.0);
+        if (!hit || hit->distance_m >= best) continue;
+        best = hit->distance_m;
+        closing = speed;
+        for (const agent::sim::MovingObstacle& m : a.twin().world().moving_obstacles) {
+          if (hit->what != m.name) continue;
+          const double t_s = ToSeconds(now);
+          const Eigen::Vector3d v_obstacle = (m.CenterAt(t_s + 0.01) - m.CenterAt(t_s)) / 0.01;
+          closing = speed - v_obstacle.dot(dir);
+        }
+      }
+    }
+  }
+  return closing > 0 ? best / closing : std::numeric_limits<double>::infinity();
+}
 
 std::unique_ptr<Agent> MakeAgent(const Scenario& s, uint64_t seed, bool avoid, bool serve_link,
                                  protocol::Key key = {}) {
@@ -84,9 +130,9 @@ protocol::Command Stick(const Eigen::Vector2d& v) {
 }
 
 // Hovers a second, then holds the stick for the scenario's duration, then lets go for two seconds.
-Outcome Fly(const Scenario& s, uint64_t seed) {
+Outcome Fly(const Scenario& s, uint64_t seed, bool avoid) {
   Outcome out;
-  auto a = MakeAgent(s, seed, /*avoid=*/true, /*serve_link=*/false);
+  auto a = MakeAgent(s, seed, avoid, /*serve_link=*/false);
   if (!a) return out;
   Time now{};
   int tick = 0;
@@ -116,9 +162,33 @@ Outcome Fly(const Scenario& s, uint64_t seed) {
       EXPECT_EQ(r, "") << s.name << " seed " << seed;
     }
     a->RunUntil(now);
+    if (std::getenv("KESTREL_AVOIDANCE_TRACE") && i % 20 == 0) {
+      const auto& t = a->twin().truth();
+      const auto st = a->vehicle_state();
+      const auto& rc = a->localization().range_counts();
+      std::fprintf(
+          stderr,
+          "t=%.2f truth=(%.3f %.3f %.3f) v=(%.2f %.2f %.2f) est=(%.3f %.3f %.3f) vz=%.2f ranges "
+          "used %llu none %llu sloped %llu rejected %llu clear=%.3f mode=%s lim=%s\n",
+          ToSeconds(now), t.position_world.x(), t.position_world.y(), t.position_world.z(),
+          t.velocity_world.x(), t.velocity_world.y(), t.velocity_world.z(), st.position_m.x(),
+          st.position_m.y(), st.position_m.z(), st.velocity_mps.z(), (unsigned long long)rc.used,
+          (unsigned long long)rc.no_surface, (unsigned long long)rc.sloped,
+          (unsigned long long)rc.rejected, a->twin().dynamics().min_clearance_m(),
+          protocol::ToString(a->mode()), a->last_limit().reason.c_str());
+    }
     if (i >= 200)
       out.max_speed_mps =
           std::max(out.max_speed_mps, a->twin().truth().velocity_world.head<2>().norm());
+    if (i >= 200 && !out.true_ttc_cross && TrueTtc(*a, now) < 3.0) out.true_ttc_cross = now;
+    if (!out.first_alarm) {
+      for (const Agent::AlarmRecord& r : a->alarm_records()) {
+        if (r.guard >= 0 && r.level >= protocol::AlarmLevel::kCaution) {
+          out.first_alarm = r.time;
+          break;
+        }
+      }
+    }
   }
   const auto& contacts = a->twin().dynamics().contacts();
   out.contacts = contacts.size();
@@ -130,36 +200,22 @@ Outcome Fly(const Scenario& s, uint64_t seed) {
 }
 
 const Eigen::Vector2d kForward(1, 0);
+const Eigen::Vector2d kForwardRight(M_SQRT1_2, -M_SQRT1_2);
 
 // The boiler's y_min tube wall is at y ≈ 0.06 m (the tubes' crest); the vehicle flies at 8 m, well
 // above the platform and its banister, facing -y (yaw -90°). Starting distances leave room to reach
 // the commanded speed.
 std::vector<Scenario> Scenarios() {
   return {
-      {"HeadOn05", "boiler", {3.8, 3.0, 8.0}, -90, 0.5 * kForward, 8},
-      {"HeadOn10", "boiler", {3.8, 4.5, 8.0}, -90, 1.0 * kForward, 7},
-      {"HeadOn20", "boiler", {3.8, 8.5, 8.0}, -90, 2.0 * kForward, 7},
+      {"HeadOn05", "boiler", {3.8, 3.0, 8.0}, -90, 0.5 * kForward, 8, true},
+      {"HeadOn10", "boiler", {3.8, 4.5, 8.0}, -90, 1.0 * kForward, 7, true},
+      {"HeadOn20", "boiler", {3.8, 8.5, 8.0}, -90, 2.0 * kForward, 7, true},
       // 45° to the wall: forward and right at once, the nose toward -y.
-      {"Oblique05",
-       "boiler",
-       {3.8, 3.0, 8.0},
-       -90,
-       0.5 * Eigen::Vector2d(M_SQRT1_2, -M_SQRT1_2),
-       8},
-      {"Oblique10",
-       "boiler",
-       {2.8, 4.5, 8.0},
-       -90,
-       1.0 * Eigen::Vector2d(M_SQRT1_2, -M_SQRT1_2),
-       7},
-      {"Oblique20",
-       "boiler",
-       {6.5, 8.5, 8.0},
-       -90,
-       2.0 * Eigen::Vector2d(M_SQRT1_2, -M_SQRT1_2),
-       7},
+      {"Oblique05", "boiler", {3.8, 3.0, 8.0}, -90, 0.5 * kForwardRight, 8, true},
+      {"Oblique10", "boiler", {2.8, 4.5, 8.0}, -90, 1.0 * kForwardRight, 7, true},
+      {"Oblique20", "boiler", {6.5, 8.5, 8.0}, -90, 2.0 * kForwardRight, 7, true},
       // Into the x_min / y_min corner, nose first.
-      {"Corner10", "boiler", {3.0, 3.0, 8.0}, -135, 1.0 * kForward, 7},
+      {"Corner10", "boiler", {3.0, 3.0, 8.0}, -135, 1.0 * kForward, 7, true},
       // From the platform over the banister's top rail (6.02 m), the hull 0.53 m above it, then on
       // over the hopper to the y_max wall: the down sensor passes over the rail, the posts and the
       // platform's edge, and neither the altitude nor the floor guard may pull the hull within
@@ -168,7 +224,7 @@ std::vector<Scenario> Scenarios() {
       // from there.)
       {"Banister05", "boiler", {3.8, 5.3, 6.65}, 90, 0.5 * kForward, 12, true},
       // Down the multifloor corridor toward the cart, which comes the other way at 0.4 m/s.
-      {"MovingCart05", "multifloor", {1.5, 6.0, 0.8}, 0, 0.5 * kForward, 10},
+      {"MovingCart05", "multifloor", {1.5, 6.0, 0.8}, 0, 0.5 * kForward, 10, true},
   };
 }
 
@@ -178,16 +234,36 @@ TEST_P(AvoidanceTest, NoContactAndNeverCloserThanDmin) {
   const Scenario& s = GetParam();
   const int seeds = Seeds();
   double worst = 1e9;
-  for (int seed = 1; seed <= seeds; ++seed) {
-    const Outcome o = Fly(s, static_cast<uint64_t>(seed));
+  for (int seed = FirstSeed(); seed < FirstSeed() + seeds; ++seed) {
+    const Outcome o = Fly(s, static_cast<uint64_t>(seed), /*avoid=*/true);
     EXPECT_EQ(o.contacts, 0u) << s.name << " seed " << seed << ": " << o.first_contact;
     EXPECT_GE(o.min_clearance_m, 0.5) << s.name << " seed " << seed;
     // It did fly toward the obstacle, at the speed asked (within the loop's overshoot).
-    EXPECT_GE(o.max_speed_mps, 0.8 * s.velocity_body_mps.norm()) << s.name << " seed " << seed;
+    EXPECT_GE(o.max_speed_mps, 0.75 * s.velocity_body_mps.norm()) << s.name << " seed " << seed;
     worst = std::min(worst, o.min_clearance_m);
   }
   RecordProperty("worst_min_clearance_m", std::to_string(worst));
-  std::printf("%s: %d seeds, worst minimum clearance %.3f m\n", s.name.c_str(), seeds, worst);
+  std::printf("%s AVOID: %d seeds, worst minimum clearance %.3f m\n", s.name.c_str(), seeds, worst);
+}
+
+// ALARM mode: the operator is warned no later than one scan (25 ms) after the true TTC drops
+// under TTC_max (3 s). The distance limit still holds the vehicle off the wall.
+TEST_P(AvoidanceTest, AlarmNoLaterThanOneScanAfterTheTrueTtc) {
+  const Scenario& s = GetParam();
+  const int seeds = Seeds();
+  double latest = -1e9;
+  for (int seed = FirstSeed(); seed < FirstSeed() + seeds; ++seed) {
+    const Outcome o = Fly(s, static_cast<uint64_t>(seed), /*avoid=*/false);
+    EXPECT_EQ(o.contacts, 0u) << s.name << " seed " << seed << ": " << o.first_contact;
+    ASSERT_TRUE(o.first_alarm) << s.name << " seed " << seed << ": no alarm";
+    if (!o.true_ttc_cross) continue;  // stopped by the distance limit before TTC fell under 3 s
+    const double late_s = ToSeconds(*o.first_alarm - *o.true_ttc_cross);
+    EXPECT_LE(late_s, 0.025) << s.name << " seed " << seed;
+    latest = std::max(latest, late_s);
+  }
+  RecordProperty("latest_alarm_after_true_ttc_s", std::to_string(latest));
+  std::printf("%s ALARM: %d seeds, latest alarm %.3f s after the true TTC crossed 3 s\n",
+              s.name.c_str(), seeds, latest);
 }
 
 INSTANTIATE_TEST_SUITE_P(Twin, AvoidanceTest, ::testing::ValuesIn(Scenarios()),

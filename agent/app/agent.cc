@@ -47,6 +47,7 @@ std::unique_ptr<Agent> Agent::Create(const AgentSetup& setup, ParamStore params,
   ls.y_m = start.position_world.y();
   ls.yaw_rad = start.yaw_rad;
   ls.z_m = start.position_world.z();
+  ls.landed = start.on_ground;
   a->localization_ = std::make_unique<slam::Localization>(lo, ls, setup.seed);
   a->start_position_m_ = start.position_world;
   a->start_yaw_rad_ = start.yaw_rad;
@@ -214,8 +215,14 @@ void Agent::Tick(Time now) {
   }
   ReadSensors(now);
   estimate_ = localization_->Estimate(now);
-  guard_->Update(now);
   const control::VehicleState state = vehicle_state();
+  {
+    // The velocity the loops were last asked to fly, in the levelled body frame.
+    const double c = std::cos(state.yaw_rad), s = std::sin(state.yaw_rad);
+    const Eigen::Vector3d& w = last_velocity_command_;
+    guard_->Update(now, OwnVelocityBody(state),
+                   Eigen::Vector2d(c * w.x() + s * w.y(), -s * w.x() + c * w.y()));
+  }
   RunFailsafes(state, now);
   if (mission_) RunMission(state, now);
   const control::Setpoint sp = modes_->Update(state, now);
@@ -298,16 +305,20 @@ drivers::AttitudeCommand Agent::Fly(const control::Setpoint& sp, const control::
     const Eigen::Vector3d& w = ref.velocity_world_mps;
     Eigen::Vector3d body(c * w.x() + s * w.y(), -s * w.x() + c * w.y(), w.z());
     if (params_.GetInt("collision.mode") == 1) body.head<2>() += guard_->RepulsionBody();
-    // Its own velocity: the estimate's while the localization holds, else what it was told.
-    const Eigen::Vector3d& v = state.position_valid ? state.velocity_mps : last_velocity_command_;
-    const Eigen::Vector2d own(c * v.x() + s * v.y(), -s * v.x() + c * v.y());
-    last_limit_ = guard_->Limit(body, now, sp.floor_allowed, own);
+    last_limit_ = guard_->Limit(body, now, sp.floor_allowed, OwnVelocityBody(state));
     if (last_limit_.limited) ++limited_ticks_;
     const Eigen::Vector3d& b = last_limit_.velocity_body_mps;
     ref.velocity_world_mps = {c * b.x() - s * b.y(), s * b.x() + c * b.y(), b.z()};
   }
   last_velocity_command_ = ref.velocity_world_mps;
   return velocity_loop_->Update(ref, state, twin_->flight_controller().Status(), dt_s);
+}
+
+Eigen::Vector2d Agent::OwnVelocityBody(const control::VehicleState& state) const {
+  // The estimate's while the localization holds, else what the vehicle was told to fly.
+  const Eigen::Vector3d& v = state.position_valid ? state.velocity_mps : last_velocity_command_;
+  const double c = std::cos(state.yaw_rad), s = std::sin(state.yaw_rad);
+  return {c * v.x() + s * v.y(), -s * v.x() + c * v.y()};
 }
 
 void Agent::RunFailsafes(const control::VehicleState& state, Time now) {

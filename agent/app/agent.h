@@ -143,6 +143,7 @@ class Agent : public link::OperatorHandler {
   drivers::AttitudeCommand Fly(const control::Setpoint& sp, const control::VehicleState& state,
                                Time now, double dt_s);
   void PublishCollision(Time now, bool alarm_rose);
+  Eigen::Vector2d OwnVelocityBody(const control::VehicleState& state) const;
   void ReportGuardInput(const std::string& problem, Time now);
   protocol::CollisionStatus CollisionStatusMessage() const;
   void PublishTelemetry(Time now);

@@ -11,6 +11,8 @@ constexpr double kAltitudeReachedM = 0.05;
 constexpr double kLandingSpeedFraction = 0.6;
 constexpr double kFaceTravelBeyondM = 0.5;  // returning: turn to face the way only on longer legs
 constexpr double kCentredStickMps = 1e-3;   // a vertical velocity under this holds the altitude
+constexpr double kGoToLevelBandM =
+    0.2;  // a go-to this much higher climbs first, lower descends last
 
 double WrapAngle(double a) { return std::remainder(a, 2 * M_PI); }
 
@@ -152,6 +154,8 @@ std::string ModeManager::HandleCommand(const protocol::Command& c,
       if (!refusal.empty()) return refusal;
       target_m_ = {c.position_m[0], c.position_m[1], c.position_m[2]};
       target_yaw_rad_ = WrapAngle(c.yaw_rad);
+      goto_start_m_ = state.position_m;
+      goto_climbed_ = false;
       mode_ = c.type == CommandType::kGoTo ? FlightMode::kGoTo : FlightMode::kVirtualPoint;
       break;
     }
@@ -269,7 +273,18 @@ Setpoint ModeManager::Update(const control::VehicleState& state, Time now) {
       }
       break;
     case FlightMode::kGoTo: {
-      sp = PositionSetpoint(target_m_, target_yaw_rad_);
+      // Climb before moving off, descend only once over the target: what hangs below the laser's
+      // plane (a banister's rail) is out of its sight, and the flown column is known free.
+      Eigen::Vector3d p = target_m_;
+      const double rise = target_m_.z() - state.position_m.z();
+      const double away = (target_m_.head<2>() - state.position_m.head<2>()).norm();
+      if (rise > kGoToLevelBandM && !goto_climbed_) {
+        p.head<2>() = goto_start_m_.head<2>();
+      } else if (rise < -kGoToLevelBandM && away > kGoToLevelBandM) {
+        p.z() = goto_start_m_.z();
+      }
+      if (rise <= kGoToLevelBandM) goto_climbed_ = true;
+      sp = PositionSetpoint(p, target_yaw_rad_);
       const bool there =
           (target_m_ - state.position_m).norm() < options_.goto_tolerance_m &&
           std::abs(WrapAngle(target_yaw_rad_ - state.yaw_rad)) < options_.goto_yaw_tolerance_rad;

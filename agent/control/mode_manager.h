@@ -104,6 +104,8 @@ class ModeManager {
   protocol::FlightMode mode_;
   Eigen::Vector3d target_m_;  // hold point, go-to target, virtual point, takeoff or landing column
   double target_yaw_rad_ = 0;
+  Eigen::Vector3d goto_start_m_ = Eigen::Vector3d::Zero();  // where the go-to began
+  bool goto_climbed_ = false;
   bool hold_velocity_only_ = false;  // holding without a valid position
   Eigen::Vector3d commanded_velocity_body_ = Eigen::Vector3d::Zero();
   std::optional<double> velocity_hold_altitude_m_;

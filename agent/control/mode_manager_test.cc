@@ -152,8 +152,11 @@ TEST(ModeManagerTest, GoToFliesToTheTargetAndHoldsThere) {
   EXPECT_EQ(m.mode(), FlightMode::kGoTo);
   Setpoint sp = m.Update(s, Seconds(1.01));
   EXPECT_EQ(sp.kind, Setpoint::Kind::kPosition);
-  EXPECT_NEAR(sp.position_m.x(), 4, 1e-6);
+  EXPECT_NEAR(sp.position_m.z(), 2, 1e-6);  // the climb first (GoToClimbsBefore...)
   EXPECT_NEAR(sp.yaw_rad, 1.0, 1e-6);
+  s.position_m.z() = 2.0;
+  sp = m.Update(s, Seconds(2));
+  EXPECT_NEAR(sp.position_m.x(), 4, 1e-6);
   s.position_m = {3.97, 3.02, 2.0};  // within goto_tolerance_m
   s.yaw_rad = 0.98;
   m.Update(s, Seconds(5));
@@ -163,6 +166,26 @@ TEST(ModeManagerTest, GoToFliesToTheTargetAndHoldsThere) {
   const auto events = m.TakeEvents();
   ASSERT_FALSE(events.empty());
   EXPECT_EQ(events.back().text, "go-to reached: holding");
+}
+
+TEST(ModeManagerTest, GoToClimbsBeforeMovingOffAndDescendsOverTheTarget) {
+  auto s = Hovering(2, 2, 1, 0);
+  ModeManager m(ModeOptions{}, s);
+  ASSERT_EQ(m.HandleCommand(GoTo(5, 2, 3, 0), s, Seconds(1)), "");
+  Setpoint sp = m.Update(s, Seconds(1.01));
+  EXPECT_NEAR(sp.position_m.x(), 2, 1e-9);  // straight up first
+  EXPECT_NEAR(sp.position_m.z(), 3, 1e-9);
+  s.position_m.z() = 2.9;
+  sp = m.Update(s, Seconds(2));
+  EXPECT_NEAR(sp.position_m.x(), 5, 1e-9);  // then across
+  s.position_m = {5, 2, 2.9};
+  ASSERT_EQ(m.HandleCommand(GoTo(2, 2, 1, 0), s, Seconds(3)), "");
+  sp = m.Update(s, Seconds(3.01));
+  EXPECT_NEAR(sp.position_m.x(), 2, 1e-9);  // across at the height it is
+  EXPECT_NEAR(sp.position_m.z(), 2.9, 1e-9);
+  s.position_m = {2.05, 2, 2.9};
+  sp = m.Update(s, Seconds(4));
+  EXPECT_NEAR(sp.position_m.z(), 1, 1e-9);  // then down over the target
 }
 
 TEST(ModeManagerTest, EveryRefusalSaysWhy) {

@@ -131,6 +131,7 @@ CollisionGuard::CollisionGuard(const CollisionOptions& options)
   for (int j = 0; j < bins; ++j) {
     const double c = BinCenterRad(j);
     bins_[j].direction = Eigen::Vector2d(std::cos(c), std::sin(c));
+    bins_[j].filter.emplace(options_.filter);
   }
   beams_ = options_.expected_beams;
 }
@@ -283,6 +284,7 @@ std::string CollisionGuard::AddScan(const drivers::RangeScan& scan) {
       bins_[j].has_data = true;
       bins_[j].clearance_m = bin_min_clearance_[j];
       bins_[j].time = scan.time;
+      bins_[j].filter->Update(bin_min_clearance_[j], scan.time);
     }
   }
   for (int i = 0; i < options_.sectors; ++i) {
@@ -361,13 +363,34 @@ void CollisionGuard::UpdateGuard(int id, Guard* guard, Time now) {
     s.clearance_m = guard->filter.RhoAt(until);
     s.v_rho_mps = guard->filter.v_rho_mps();
     s.ttc_s = RangeTtcFilter::TimeToCollision(s.clearance_m, s.v_rho_mps);
+    // A bin of the sector closing sooner than the sector's nearest object speaks for its TTC:
+    // by its own filter (an obstacle coming), or by the vehicle's own velocity along it (the
+    // filter lags while the vehicle speeds up).
+    for (const Bin& bin : bins_) {
+      if (bin.sector != id || !bin.has_data || !bin.filter->initialized()) continue;
+      if (ToSeconds(now - bin.time) >= stale_after) continue;
+      const double clearance = bin.filter->RhoAt(now);
+      // A bin's filter sees fewer beams than its sector's: twice the closing threshold for it.
+      const double filtered = -bin.filter->v_rho_mps();
+      double closing = filtered > 2 * options_.closing_speed_min_mps ? filtered : 0.0;
+      for (const Eigen::Vector2d& v : {own_velocity_body_mps_, commanded_velocity_body_mps_}) {
+        const double along = v.dot(bin.direction);
+        if (std::isfinite(along) && along > options_.closing_speed_min_mps) {
+          closing = std::max(closing, along);
+        }
+      }
+      if (closing <= 0) continue;
+      s.ttc_s = std::min(s.ttc_s, RangeTtcFilter::TimeToCollision(clearance, -closing));
+    }
   } else {
     s.age_s = kInf;
     s.stale = ToSeconds(now - first_update_) >= stale_after;
   }
 
   const bool closing = guard->has_data && s.v_rho_mps < -options_.closing_speed_min_mps;
-  const double ttc = closing ? s.ttc_s : kInf;
+  // The TTC counts while the sector's filter, one of its bins or the vehicle's motion closes.
+  const bool ttc_valid = guard->has_data && std::isfinite(s.ttc_s) && s.ttc_s >= 0;
+  const double ttc = ttc_valid ? s.ttc_s : kInf;
   s.alpha_mps = (!s.stale && ttc < options_.ttc_max_s)
                     ? options_.thrust_od_mps * (1.0 - ttc / options_.ttc_max_s)
                     : 0.0;
@@ -401,7 +424,10 @@ void CollisionGuard::UpdateGuard(int id, Guard* guard, Time now) {
   }
 }
 
-void CollisionGuard::Update(Time now) {
+void CollisionGuard::Update(Time now, const Eigen::Vector2d& own_velocity_body_mps,
+                            const Eigen::Vector2d& commanded_velocity_body_mps) {
+  own_velocity_body_mps_ = own_velocity_body_mps;
+  commanded_velocity_body_mps_ = commanded_velocity_body_mps;
   if (!has_update_) {
     has_update_ = true;
     first_update_ = now;

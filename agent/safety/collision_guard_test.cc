@@ -281,7 +281,10 @@ TEST(CollisionGuardTest, ApproachingBoxIsTracked) {
   }
   const SectorState& s = guard.sectors()[3];
   EXPECT_NEAR(s.v_rho_mps, -1.0, 0.1);
-  EXPECT_NEAR(s.ttc_s, s.clearance_m, 0.15);  // at 1 m/s
+  // At 1 m/s the TTC is the clearance in seconds; a bin at the box's edge, where the box grows
+  // into the bin as it comes, may read it a little sooner (the sector takes its bins' shortest).
+  EXPECT_LE(s.ttc_s, s.clearance_m + 0.15);
+  EXPECT_GE(s.ttc_s, s.clearance_m - 0.3);
   EXPECT_GE(s.level, AlarmLevel::kCaution);
   EXPECT_GT(s.alpha_mps, 0.0);
   EXPECT_EQ(guard.sectors()[0].level, AlarmLevel::kClear);

@@ -102,10 +102,11 @@ const char* RangeUpdateStatusName(RangeUpdateStatus status) {
 
 AltitudeEstimator::AltitudeEstimator(const AltitudeEstimatorOptions& options) : options_(options) {}
 
-bool AltitudeEstimator::Initialize(double z0_m, double vz0_mps, double ground_elevation_m,
+bool AltitudeEstimator::Initialize(double z0_m, double vz0_mps,
+                                   std::optional<double> ground_elevation_m,
                                    const Eigen::Vector2d& xy_world_m, Time now) {
-  if (!std::isfinite(z0_m) || !std::isfinite(vz0_mps) || !std::isfinite(ground_elevation_m) ||
-      !xy_world_m.allFinite()) {
+  if (!std::isfinite(z0_m) || !std::isfinite(vz0_mps) ||
+      (ground_elevation_m && !std::isfinite(*ground_elevation_m)) || !xy_world_m.allFinite()) {
     return false;
   }
   x_ = Eigen::Vector3d(z0_m, vz0_mps, 0);
@@ -119,9 +120,11 @@ bool AltitudeEstimator::Initialize(double z0_m, double vz0_mps, double ground_el
   levels_.clear();
   next_level_id_ = 0;
   initialized_ = true;
-  NewLevel(LevelKind::kGround, ground_elevation_m,
-           options_.initial_ground_stddev_m * options_.initial_ground_stddev_m, xy_world_m,
-           /*surveyed=*/true);
+  if (ground_elevation_m) {
+    NewLevel(LevelKind::kGround, *ground_elevation_m,
+             options_.initial_ground_stddev_m * options_.initial_ground_stddev_m, xy_world_m,
+             /*surveyed=*/true);
+  }
   return true;
 }
 

@@ -150,9 +150,9 @@ class AltitudeEstimator {
   explicit AltitudeEstimator(const AltitudeEstimatorOptions& options);
 
   // Starts at altitude z0_m and vertical speed vz0_mps at time now, with a first ground level at
-  // ground_elevation_m under xy_world_m (a vehicle starts landed on known ground); false and
-  // nothing changes when an input is not finite.
-  bool Initialize(double z0_m, double vz0_mps, double ground_elevation_m,
+  // ground_elevation_m under xy_world_m (a vehicle starts landed on known ground; none: it starts
+  // in flight, over nothing known); false and nothing changes when an input is not finite.
+  bool Initialize(double z0_m, double vz0_mps, std::optional<double> ground_elevation_m,
                   const Eigen::Vector2d& xy_world_m, Time now);
 
   // Integrates the state from its time to now (x = A x + B a_z, Sigma = A Sigma A^T + R) with

@@ -358,7 +358,11 @@ TEST(AltitudeEstimatorTest, NonFiniteInputsAreRejected) {
   EXPECT_FALSE(est.Initialize(1, 0, NAN, Eigen::Vector2d::Zero(), Time(0)));
   EXPECT_FALSE(est.Initialize(1, 0, 0, Eigen::Vector2d(NAN, 0), Time(0)));
   EXPECT_FALSE(est.initialized());
+  // Started in flight: no ground known, no level.
+  ASSERT_TRUE(est.Initialize(5, 0, std::nullopt, Eigen::Vector2d::Zero(), Seconds(1.0)));
+  EXPECT_TRUE(est.levels().empty());
   ASSERT_TRUE(est.Initialize(1, 0, 0, Eigen::Vector2d::Zero(), Seconds(1.0)));
+  EXPECT_EQ(est.levels().size(), 1u);
   const double z = est.z_m();
   const Eigen::Matrix2d cov = est.covariance();
   EXPECT_FALSE(est.Predict(NAN, Seconds(2.0)));
@@ -425,9 +429,9 @@ TEST(MergeLevelsTest, RejectsBadInput) {
 TEST(AltitudeEstimatorOptionsTest, ParsesAndNamesBadKeys) {
   {
     config::YamlChecker checker("altitude.yaml");
-    const YAML::Node root =
-        YAML::Load("altitude_estimator:\n  range_noise_m: 0.01\n  level_match_gate_m: 0.2\n"
-                   "  accel_bias_random_walk_mps2_per_sqrt_s: 0\n");
+    const YAML::Node root = YAML::Load(
+        "altitude_estimator:\n  range_noise_m: 0.01\n  level_match_gate_m: 0.2\n"
+        "  accel_bias_random_walk_mps2_per_sqrt_s: 0\n");
     AltitudeEstimatorOptions o;
     ASSERT_TRUE(ParseAltitudeEstimatorOptions(root["altitude_estimator"], &checker, &o))
         << checker.errors();

@@ -105,9 +105,12 @@ void Localization::AddImu(const drivers::ImuSample& sample, double roll_rad, dou
   }
   last_imu_time_ = sample.time;
   if (!altitude_.initialized()) {
-    // The vehicle starts landed at the start altitude: the surface under it is the first level.
+    // Landed, the surface under the vehicle is the first level; in flight nothing is known yet.
     const Eigen::Vector2d xy(start_.x_m, start_.y_m);
-    altitude_.Initialize(start_.z_m, 0, start_.z_m - options_.rest_height_m, xy, sample.time);
+    altitude_.Initialize(
+        start_.z_m, 0,
+        start_.landed ? std::optional<double>(start_.z_m - options_.rest_height_m) : std::nullopt,
+        xy, sample.time);
   } else {
     // The accelerometer reads a − R⁻¹ g (about (0, 0, −g) at rest): the world vertical
     // acceleration is the z row of R times the reading, plus g.

@@ -85,7 +85,8 @@ struct RangeReadingCounts {
 // A start pose: where the map's origin lies in the world (the takeoff point) and the altitude.
 struct LocalizationStart {
   double x_m = 0, y_m = 0, yaw_rad = 0;
-  double z_m = 0;  // the body centre's altitude at rest
+  double z_m = 0;      // the body centre's altitude at rest
+  bool landed = true;  // false: started in flight (a restart in the air; tests), no ground known
 };
 
 class Localization {
