@@ -143,6 +143,9 @@ class Agent : public link::OperatorHandler {
   drivers::AttitudeCommand Fly(const control::Setpoint& sp, const control::VehicleState& state,
                                Time now, double dt_s);
   void PublishCollision(Time now, bool alarm_rose);
+  // Records the guard's alarm rises and tells the OCUs of warnings and dangers; returns whether an
+  // alarm rose this tick.
+  bool ForwardCollisionAlarms(Time now);
   Eigen::Vector2d OwnVelocityBody(const control::VehicleState& state) const;
   void ReportGuardInput(const std::string& problem, Time now);
   protocol::CollisionStatus CollisionStatusMessage() const;
