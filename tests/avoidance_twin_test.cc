@@ -49,6 +49,9 @@ struct Scenario {
   // air may show it (the boiler's hopper and roof are sloped, near a wall the sensors' fans see
   // the wall). Started in the air instead, a 10 mg bias becomes a descent of metres.
   bool from_takeoff = false;
+  double up_mps = 0;  // the vertical stick
+  // The push's speed, horizontal and vertical.
+  double speed_mps() const { return std::hypot(velocity_body_mps.norm(), up_mps); }
 };
 
 struct Outcome {
@@ -121,11 +124,12 @@ std::unique_ptr<Agent> MakeAgent(const Scenario& s, uint64_t seed, bool avoid, b
   return a;
 }
 
-protocol::Command Stick(const Eigen::Vector2d& v) {
+protocol::Command Stick(const Eigen::Vector2d& v, double up_mps) {
   protocol::Command c;
   c.type = protocol::CommandType::kVelocity;
   c.velocity_mps[0] = static_cast<float>(v.x());
   c.velocity_mps[1] = static_cast<float>(v.y());
+  c.velocity_mps[2] = static_cast<float>(up_mps);
   return c;
 }
 
@@ -154,11 +158,12 @@ Outcome Fly(const Scenario& s, uint64_t seed, bool avoid) {
     EXPECT_EQ(a->mode(), protocol::FlightMode::kHold) << s.name << " seed " << seed;
   }
   const int push_end = static_cast<int>((1.0 + s.duration_s) * 200);
+  const Time push_start = Seconds((tick + 200) * 0.005);
   const int end = push_end + 400;
   for (int i = 1; i <= end; ++i) {
     now = Seconds((tick + i) * 0.005);
     if (i >= 200 && i < push_end && i % 10 == 0) {
-      const std::string r = a->ExecuteCommand(Stick(s.velocity_body_mps), now);
+      const std::string r = a->ExecuteCommand(Stick(s.velocity_body_mps, s.up_mps), now);
       EXPECT_EQ(r, "") << s.name << " seed " << seed;
     }
     a->RunUntil(now);
@@ -178,12 +183,16 @@ Outcome Fly(const Scenario& s, uint64_t seed, bool avoid) {
           protocol::ToString(a->mode()), a->last_limit().reason.c_str());
     }
     if (i >= 200)
-      out.max_speed_mps =
-          std::max(out.max_speed_mps, a->twin().truth().velocity_world.head<2>().norm());
+      out.max_speed_mps = std::max(out.max_speed_mps, a->twin().truth().velocity_world.norm());
     if (i >= 200 && !out.true_ttc_cross && TrueTtc(*a, now) < 3.0) out.true_ttc_cross = now;
-    if (!out.first_alarm) {
+    if (!out.first_alarm && i >= 200) {
       for (const Agent::AlarmRecord& r : a->alarm_records()) {
-        if (r.guard >= 0 && r.level >= protocol::AlarmLevel::kCaution) {
+        // An alarm during the push (not the takeoff's or the go-to's): a laser sector's, or the
+        // up sensor's when the push is vertical.
+        const bool guard_of_the_push =
+            s.up_mps > 0 ? r.guard == agent::safety::kUpGuard : r.guard >= 0;
+        if (r.time >= push_start && guard_of_the_push &&
+            r.level >= protocol::AlarmLevel::kCaution) {
           out.first_alarm = r.time;
           break;
         }
@@ -225,6 +234,9 @@ std::vector<Scenario> Scenarios() {
       {"Banister05", "boiler", {3.8, 5.3, 6.65}, 90, 0.5 * kForward, 12, true},
       // Down the multifloor corridor toward the cart, which comes the other way at 0.4 m/s.
       {"MovingCart05", "multifloor", {1.5, 6.0, 0.8}, 0, 0.5 * kForward, 10, true},
+      // Straight up at the ground floor's ceiling (the slab's underside at 3.0 m): the up sensor
+      // guards it the same way.
+      {"Ceiling05", "multifloor", {1.5, 6.0, 1.2}, 0, Eigen::Vector2d::Zero(), 8, true, 0.5},
   };
 }
 
@@ -239,7 +251,7 @@ TEST_P(AvoidanceTest, NoContactAndNeverCloserThanDmin) {
     EXPECT_EQ(o.contacts, 0u) << s.name << " seed " << seed << ": " << o.first_contact;
     EXPECT_GE(o.min_clearance_m, 0.5) << s.name << " seed " << seed;
     // It did fly toward the obstacle, at the speed asked (within the loop's overshoot).
-    EXPECT_GE(o.max_speed_mps, 0.75 * s.velocity_body_mps.norm()) << s.name << " seed " << seed;
+    EXPECT_GE(o.max_speed_mps, 0.75 * s.speed_mps()) << s.name << " seed " << seed;
     worst = std::min(worst, o.min_clearance_m);
   }
   RecordProperty("worst_min_clearance_m", std::to_string(worst));

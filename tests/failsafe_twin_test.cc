@@ -255,6 +255,44 @@ TEST_F(TwinWithOcuTest, ALinkCutInFlightHoldsReturnsLandsAndHandsControlBack) {
   EXPECT_EQ(agent_->mode(), FlightMode::kTakingOff);
 }
 
+// A critical battery (here: the threshold raised above the charge, live, from the OCU) returns the
+// vehicle to the platform; meanwhile only hold and land are accepted.
+TEST_F(TwinWithOcuTest, ACriticalBatteryReturnsToTheTakeoffPoint) {
+  Start("boiler", std::nullopt, agent::app::ParamStore(agent::app::AgentParamSpecs()), 3);
+  const Eigen::Vector3d pad = agent_->twin().truth().position_world;
+  TakeOffAndGoTo(3.8, 3.0, 7.0, -90);
+  auto set = [&](const std::string& name, double value) {
+    std::optional<CommandAck> ack;
+    ocu_->SetParam(name, value, now_, [&](protocol::RequestOutcome, const CommandAck* a) {
+      if (a) ack = *a;
+    });
+    RunUntil([&] { return ack.has_value(); }, 1.0);
+    return ack.value_or(CommandAck{0, AckResult::kFailed, "no answer"});
+  };
+  // A critical level above the low one is refused as a set, with the reason.
+  const CommandAck inconsistent = set("failsafe.battery_critical_percent", 50);
+  EXPECT_EQ(inconsistent.result, AckResult::kRefused);
+  EXPECT_NE(inconsistent.reason.find("critical < low"), std::string::npos) << inconsistent.reason;
+  // Some of the charge has gone into the takeoff and the flight out: the critical level just
+  // above what is left.
+  RunUntil([&] { return agent_->vehicle_state().battery_percent < 98.9; }, 30.0);
+  const double left = agent_->vehicle_state().battery_percent;
+  ASSERT_LT(left, 99.0);
+  ASSERT_EQ(set("failsafe.battery_low_percent", 100).result, AckResult::kAccepted);
+  ASSERT_EQ(set("failsafe.battery_critical_percent", std::min(99.0, left + 0.5)).result,
+            AckResult::kAccepted);
+  RunUntil([&] { return agent_->mode() == FlightMode::kReturning; }, 1.0);
+  EXPECT_EQ(agent_->failsafe().state(), FailsafeState::kBatteryCritical);
+  const CommandAck goto_ack = Send(GoTo(3.8, 2.0, 7.0, -90));
+  EXPECT_EQ(goto_ack.result, AckResult::kRefused);
+  EXPECT_NE(goto_ack.reason.find("battery critical"), std::string::npos) << goto_ack.reason;
+  RunUntil([&] { return agent_->mode() == FlightMode::kLanded; }, 60.0);
+  ASSERT_EQ(agent_->mode(), FlightMode::kLanded);
+  EXPECT_LT((agent_->twin().truth().position_world - pad).head<2>().norm(), 0.3);
+  EXPECT_EQ(agent_->figures().contacts, 0u);
+  EXPECT_TRUE(EventSeen("battery critical"));
+}
+
 // Go-to, virtual point and return refuse with the reason while the localization is lost... is in
 // control_test; here: a go-to far out of the boiler is refused with its distance, over the link.
 TEST_F(TwinWithOcuTest, AGoToBeyondReachIsRefusedWithTheReason) {

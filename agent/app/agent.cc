@@ -387,8 +387,17 @@ std::string Agent::ExecuteCommand(const protocol::Command& command, Time now) {
 }
 
 std::string Agent::SetParam(const std::string& name, double value) {
-  const std::string problem = params_.Set(name, value);
+  const double previous = params_.Get(name);
+  std::string problem = params_.Set(name, value);
   if (!problem.empty()) return problem;
+  // Each value in its range may still make a set that does not hold together (a critical battery
+  // above the low one): refused as a whole, the old value kept.
+  problem = safety::ValidateFailsafeOptions(FailsafeOptionsFromParams());
+  if (problem.empty()) problem = safety::ValidateCollisionOptions(CollisionOptionsFromParams());
+  if (!problem.empty()) {
+    params_.Set(name, previous);
+    return name + " refused: " + problem;
+  }
   modes_->SetOptions(ModeOptionsFromParams());
   failsafe_->SetOptions(FailsafeOptionsFromParams());
   if (name.rfind("collision.", 0) == 0 && name != "collision.mode") {
