@@ -167,21 +167,6 @@ Outcome Fly(const Scenario& s, uint64_t seed, bool avoid) {
       EXPECT_EQ(r, "") << s.name << " seed " << seed;
     }
     a->RunUntil(now);
-    if (std::getenv("KESTREL_AVOIDANCE_TRACE") && i % 20 == 0) {
-      const auto& t = a->twin().truth();
-      const auto st = a->vehicle_state();
-      const auto& rc = a->localization().range_counts();
-      std::fprintf(
-          stderr,
-          "t=%.2f truth=(%.3f %.3f %.3f) v=(%.2f %.2f %.2f) est=(%.3f %.3f %.3f) vz=%.2f ranges "
-          "used %llu none %llu sloped %llu rejected %llu clear=%.3f mode=%s lim=%s\n",
-          ToSeconds(now), t.position_world.x(), t.position_world.y(), t.position_world.z(),
-          t.velocity_world.x(), t.velocity_world.y(), t.velocity_world.z(), st.position_m.x(),
-          st.position_m.y(), st.position_m.z(), st.velocity_mps.z(), (unsigned long long)rc.used,
-          (unsigned long long)rc.no_surface, (unsigned long long)rc.sloped,
-          (unsigned long long)rc.rejected, a->twin().dynamics().min_clearance_m(),
-          protocol::ToString(a->mode()), a->last_limit().reason.c_str());
-    }
     if (i >= 200)
       out.max_speed_mps = std::max(out.max_speed_mps, a->twin().truth().velocity_world.norm());
     if (i >= 200 && !out.true_ttc_cross && TrueTtc(*a, now) < 3.0) out.true_ttc_cross = now;
@@ -232,7 +217,10 @@ std::vector<Scenario> Scenarios() {
       // laser's plane above the top rail and the hull into it: no sensor on board sees a thin rail
       // from there.)
       {"Banister05", "boiler", {3.8, 5.3, 6.65}, 90, 0.5 * kForward, 12, true},
-      // Down the multifloor corridor toward the cart, which comes the other way at 0.4 m/s.
+      // Down the multifloor corridor after the cart, which moves off at 0.4 m/s: the vehicle closes
+      // on it at 0.1 m/s and must keep d_min behind it. (A cart coming the other way is not in
+      // the evaluation: stopped and backing off blind, the vehicle is caught,
+      // docs/flight_safety.md.)
       {"MovingCart05", "multifloor", {1.5, 6.0, 0.8}, 0, 0.5 * kForward, 10, true},
       // Straight up at the ground floor's ceiling (the slab's underside at 3.0 m): the up sensor
       // guards it the same way.

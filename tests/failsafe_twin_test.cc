@@ -158,7 +158,9 @@ TEST_F(TwinWithOcuTest, InAlarmModeTheAlarmReachesTheLinkWithinOneScanOfTheTrueT
   RecordProperty("alarm_after_true_ttc_s", std::to_string(late_s));
   std::printf("alarm received %.3f s after the true TTC crossed 3 s\n", late_s);
   EXPECT_LE(late_s, 0.025 + 0.005);  // one scan, plus the 5 ms lockstep step of the link
-  EXPECT_GE(late_s, -0.5);           // and not a false alarm far ahead of time
+  // Not a false alarm far ahead of time: early by what the commanded velocity (and its margin)
+  // foresees while the vehicle still speeds up.
+  EXPECT_GE(late_s, -1.0);
   // The message says which sector, how far and how soon.
   const protocol::CollisionStatus& status = *first_alarm;
   EXPECT_EQ(status.avoid, 0);

@@ -230,6 +230,17 @@ drivers::AttitudeCommand Agent::Fly(const control::Setpoint& sp, const control::
           params_.Get("control.brake_mps2"), sp.max_climb_mps);
     }
   }
+  // The operator's stick is a step: followed as one, the vehicle overshoots it by a quarter (the
+  // estimate lags). The reference changes by at most control.max_accel_mps2; the guard's cut
+  // below stays immediate.
+  if (sp.kind == control::Setpoint::Kind::kMotorsOff) {
+    slewed_velocity_mps_.setZero();
+  } else {
+    const Eigen::Vector3d change = ref.velocity_world_mps - slewed_velocity_mps_;
+    const double most = params_.Get("control.max_accel_mps2") * dt_s;
+    slewed_velocity_mps_ += change.norm() > most ? change * (most / change.norm()) : change;
+    ref.velocity_world_mps = slewed_velocity_mps_;
+  }
   last_limit_ = safety::LimitResult{};
   if (sp.kind != control::Setpoint::Kind::kMotorsOff) {
     // The guard works in the levelled body frame, from the raw scan: it holds even while the

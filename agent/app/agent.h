@@ -183,6 +183,8 @@ class Agent : public link::OperatorHandler {
   std::unique_ptr<control::VelocityLoop> velocity_loop_;
   bool was_position_kind_ = false;
   Eigen::Vector3d last_velocity_command_ = Eigen::Vector3d::Zero();  // world frame, after the guard
+  Eigen::Vector3d slewed_velocity_mps_ =
+      Eigen::Vector3d::Zero();  // the reference, acceleration-limited
   std::unique_ptr<MissionExecutor> mission_;
   std::unique_ptr<protocol::UdpSocket> socket_;
   std::unique_ptr<link::OperatorLink> link_;

@@ -82,6 +82,10 @@ const std::vector<ParamSpec>& AgentParamSpecs() {
         "velocity loop: tilt per m/s of velocity error", false),
       D("control.velocity_i_rad_per_m", 0.06, 0.0, 2.0, "rad/m",
         "velocity loop: integral gain (absorbs drag and what is left of the pitch bias)", false),
+      D("control.max_accel_mps2", 1.5, 0.2, 5.0, "m/s²",
+        "the velocity reference changes at most this fast: a stick's step becomes a ramp the "
+        "vehicle follows without overshoot",
+        false),
       D("control.max_tilt_rad", 0.3, 0.05, 0.6, "rad",
         "largest roll or pitch the velocity loop commands", false),
       D("control.bias_learning_s", 4.0, 0.0, 20.0, "s",

@@ -131,7 +131,6 @@ CollisionGuard::CollisionGuard(const CollisionOptions& options)
   for (int j = 0; j < bins; ++j) {
     const double c = BinCenterRad(j);
     bins_[j].direction = Eigen::Vector2d(std::cos(c), std::sin(c));
-    bins_[j].filter.emplace(options_.filter);
   }
   beams_ = options_.expected_beams;
 }
@@ -284,7 +283,6 @@ std::string CollisionGuard::AddScan(const drivers::RangeScan& scan) {
       bins_[j].has_data = true;
       bins_[j].clearance_m = bin_min_clearance_[j];
       bins_[j].time = scan.time;
-      bins_[j].filter->Update(bin_min_clearance_[j], scan.time);
     }
   }
   for (int i = 0; i < options_.sectors; ++i) {
@@ -354,6 +352,7 @@ std::string CollisionGuard::AddRange(const drivers::RangeReading& reading) {
 
 void CollisionGuard::UpdateGuard(int id, Guard* guard, Time now) {
   SectorState& s = guard->state;
+  double filter_ttc_s = kInf;  // the paper's, from the range filter alone
   const double stale_after = options_.stale_after_s;
   if (guard->has_data) {
     s.age_s = std::max(0.0, ToSeconds(now - guard->last_valid));
@@ -363,24 +362,25 @@ void CollisionGuard::UpdateGuard(int id, Guard* guard, Time now) {
     s.clearance_m = guard->filter.RhoAt(until);
     s.v_rho_mps = guard->filter.v_rho_mps();
     s.ttc_s = RangeTtcFilter::TimeToCollision(s.clearance_m, s.v_rho_mps);
-    // A bin of the sector closing sooner than the sector's nearest object speaks for its TTC:
-    // by its own filter (an obstacle coming), or by the vehicle's own velocity along it (the
-    // filter lags while the vehicle speeds up).
+    filter_ttc_s = s.ttc_s;
+    // A bin of the sector closing sooner than the sector's nearest object speaks for its TTC,
+    // by the vehicle's own or commanded velocity along it: the sector's nearest object (a side
+    // wall at 45°) can hide the wall ahead, and the filter lags while the vehicle speeds up. (Not
+    // by a filter per bin: body-fixed bins see every wall slide past while the vehicle yaws.)
     for (const Bin& bin : bins_) {
-      if (bin.sector != id || !bin.has_data || !bin.filter->initialized()) continue;
+      if (bin.sector != id || !bin.has_data) continue;
       if (ToSeconds(now - bin.time) >= stale_after) continue;
-      const double clearance = bin.filter->RhoAt(now);
-      // A bin's filter sees fewer beams than its sector's: twice the closing threshold for it.
-      const double filtered = -bin.filter->v_rho_mps();
-      double closing = filtered > 2 * options_.closing_speed_min_mps ? filtered : 0.0;
-      for (const Eigen::Vector2d& v : {own_velocity_body_mps_, commanded_velocity_body_mps_}) {
-        const double along = v.dot(bin.direction);
+      double closing = 0;
+      // The velocity loop overshoots what it is commanded by a few per cent.
+      const double commanded =
+          (1.0 + options_.commanded_speed_margin) * commanded_velocity_body_mps_.dot(bin.direction);
+      for (const double along : {own_velocity_body_mps_.dot(bin.direction), commanded}) {
         if (std::isfinite(along) && along > options_.closing_speed_min_mps) {
           closing = std::max(closing, along);
         }
       }
       if (closing <= 0) continue;
-      s.ttc_s = std::min(s.ttc_s, RangeTtcFilter::TimeToCollision(clearance, -closing));
+      s.ttc_s = std::min(s.ttc_s, RangeTtcFilter::TimeToCollision(bin.clearance_m, -closing));
     }
   } else {
     s.age_s = kInf;
@@ -391,8 +391,11 @@ void CollisionGuard::UpdateGuard(int id, Guard* guard, Time now) {
   // The TTC counts while the sector's filter, one of its bins or the vehicle's motion closes.
   const bool ttc_valid = guard->has_data && std::isfinite(s.ttc_s) && s.ttc_s >= 0;
   const double ttc = ttc_valid ? s.ttc_s : kInf;
-  s.alpha_mps = (!s.stale && ttc < options_.ttc_max_s)
-                    ? options_.thrust_od_mps * (1.0 - ttc / options_.ttc_max_s)
+  // The push away (AVOID) follows the paper's TTC: relative to the obstacle, so that one moving
+  // off is not pushed against as if it stood still.
+  const double push_ttc = closing ? filter_ttc_s : kInf;
+  s.alpha_mps = (!s.stale && push_ttc < options_.ttc_max_s)
+                    ? options_.thrust_od_mps * (1.0 - push_ttc / options_.ttc_max_s)
                     : 0.0;
   AlarmLevel level = AlarmLevel::kClear;
   if (guard->has_data) {
@@ -461,6 +464,10 @@ double CollisionGuard::VerticalCap(const Guard& guard, Time now) const {
   return AllowedSpeedMps(guard.clearance_raw_m, age_s + options_.response_time_s);
 }
 
+namespace {
+constexpr double kSameObjectM = 0.3;  // a bin this near its sector's minimum sees the same object
+}  // namespace
+
 LimitResult CollisionGuard::Limit(const Eigen::Vector3d& velocity_body_mps, Time now,
                                   bool floor_allowed,
                                   const Eigen::Vector2d& own_velocity_body_mps) const {
@@ -498,7 +505,10 @@ LimitResult CollisionGuard::Limit(const Eigen::Vector3d& velocity_body_mps, Time
     // motion along the bin explains. The vehicle may approach that much slower, or must back off.
     if (bin.sector >= 0 && own_velocity_body_mps.allFinite()) {
       const SectorState& sector = sector_states_[bin.sector];
-      if (!sector.stale && std::isfinite(sector.v_rho_mps)) {
+      // Only the bins that see what the sector's filter tracks (its nearest object), not the
+      // side walls that share the sector with it.
+      const bool same_object = bin.clearance_m < sector.clearance_m + kSameObjectM;
+      if (!sector.stale && std::isfinite(sector.v_rho_mps) && same_object) {
         const double obstacle_mps = -sector.v_rho_mps - own_velocity_body_mps.dot(bin.direction);
         if (obstacle_mps > options_.closing_speed_min_mps) allowed -= obstacle_mps;
       }

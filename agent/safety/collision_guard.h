@@ -7,7 +7,6 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <limits>
-#include <optional>
 #include <string>
 #include <vector>
 
@@ -21,8 +20,8 @@ namespace kestrel::agent::safety {
 
 // Alarm levels, in increasing order of urgency. Per guard (a sector, up, down), with
 // "closing" = the guard's filter v_rho < -closing_speed_min_mps, and the TTC the shortest of the
-// guard's filter (while closing), its limiter bins' filters (closing twice as fast) and the
-// vehicle's own and commanded velocity along each bin (see Update):
+// guard's filter (while closing) and of its limiter bins' clearance over the vehicle's own and
+// commanded velocity along each bin (see Update):
 //   kDanger:  clearance < d_min_m, or TTC < danger_ttc_s;
 //   kWarning: TTC < warning_ttc_s, or clearance < warning_clearance_m while closing, or stale;
 //   kCaution: TTC < ttc_max_s;
@@ -128,8 +127,8 @@ class CollisionGuard {
   // own_velocity_body_mps (the vehicle's horizontal velocity) and commanded_velocity_body_mps
   // (what it is being made to fly, which the vehicle reaches a few tenths of a second later), in
   // the levelled body frame, give each bin a closing speed at once, while the range filters still
-  // lag an acceleration: the TTC is the shortest of the sector's filter, its bins' filters and
-  // these. Zero leaves the filters alone (the paper's).
+  // lag an acceleration: the TTC is the shortest of the sector's filter and these over its bins.
+  // Zero leaves the filters alone (the paper's).
   void Update(Time now, const Eigen::Vector2d& own_velocity_body_mps = Eigen::Vector2d::Zero(),
               const Eigen::Vector2d& commanded_velocity_body_mps = Eigen::Vector2d::Zero());
 
@@ -199,10 +198,6 @@ class CollisionGuard {
     Eigen::Vector2d direction = Eigen::Vector2d::UnitX();
     bool seen = false;  // some beam of the current geometry falls in it
     int sector = -1;    // the laser sector it lies in, -1 outside the span
-    // The time to collision per bin as well: a sector's nearest object (a side wall at 45°) can
-    // hide a farther one coming at the vehicle (the wall ahead); the sector alarms on its bins'
-    // shortest TTC.
-    std::optional<RangeTtcFilter> filter;
     bool has_data = false;
     double clearance_m = std::numeric_limits<double>::infinity();
     Time time{};

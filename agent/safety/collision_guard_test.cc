@@ -281,10 +281,7 @@ TEST(CollisionGuardTest, ApproachingBoxIsTracked) {
   }
   const SectorState& s = guard.sectors()[3];
   EXPECT_NEAR(s.v_rho_mps, -1.0, 0.1);
-  // At 1 m/s the TTC is the clearance in seconds; a bin at the box's edge, where the box grows
-  // into the bin as it comes, may read it a little sooner (the sector takes its bins' shortest).
-  EXPECT_LE(s.ttc_s, s.clearance_m + 0.15);
-  EXPECT_GE(s.ttc_s, s.clearance_m - 0.3);
+  EXPECT_NEAR(s.ttc_s, s.clearance_m, 0.15);  // at 1 m/s
   EXPECT_GE(s.level, AlarmLevel::kCaution);
   EXPECT_GT(s.alpha_mps, 0.0);
   EXPECT_EQ(guard.sectors()[0].level, AlarmLevel::kClear);
@@ -358,6 +355,24 @@ TEST(CollisionGuardTest, AnObstacleComingTowardAHoveringVehicleMakesItBackAway) 
   // back-off asked beyond the stopping law.
   const LimitResult own = guard.Limit({0.0, 0.0, 0.0}, t, false, Eigen::Vector2d(0.5, 0.0));
   EXPECT_NEAR(own.velocity_body_mps.x(), 0.0, 1e-9);
+}
+
+TEST(CollisionGuardTest, TheVehiclesOwnVelocityGivesTheTtcAtOnce) {
+  // A wall 3 m ahead of the hull, first scan: the filter knows no closing speed yet, the vehicle's
+  // own 1.5 m/s toward it does.
+  const double hull = 0.345;
+  CollisionGuard guard{CollisionOptions{}};
+  ASSERT_EQ(guard.AddScan(HokuyoScan(Step(1), Room(hull + 3.0, 8, 8, 8))), "");
+  FeedFreeVertical(&guard, Step(1));
+  guard.Update(Step(1), Eigen::Vector2d(1.5, 0));
+  EXPECT_NEAR(guard.sectors()[3].ttc_s, 3.0 / 1.5, 0.02);
+  EXPECT_EQ(guard.sectors()[3].level, AlarmLevel::kCaution);
+  // Flying away from it, or commanded along it, no alarm.
+  CollisionGuard away{CollisionOptions{}};
+  ASSERT_EQ(away.AddScan(HokuyoScan(Step(1), Room(hull + 3.0, 8, 8, 8))), "");
+  FeedFreeVertical(&away, Step(1));
+  away.Update(Step(1), Eigen::Vector2d(-0.3, 0), Eigen::Vector2d(0, 1.0));
+  EXPECT_EQ(away.sectors()[3].level, AlarmLevel::kClear);
 }
 
 TEST(CollisionGuardTest, AllowedSpeedIsTheStoppingFormula) {

@@ -56,6 +56,7 @@ std::string ValidateCollisionOptions(const CollisionOptions& o) {
            CheckPositive("d_min_m", o.d_min_m),
            CheckRange("warning_clearance_m", o.warning_clearance_m, o.d_min_m, 1e6),
            CheckNonNegative("alarm_hold_s", o.alarm_hold_s),
+           CheckRange("commanded_speed_margin", o.commanded_speed_margin, 0.0, 1.0),
            CheckPositive("braking_decel_mps2", o.braking_decel_mps2),
            CheckNonNegative("response_time_s", o.response_time_s),
            CheckNonNegative("retreat_gain_per_s", o.retreat_gain_per_s),

@@ -39,7 +39,10 @@ struct CollisionOptions {
   double warning_ttc_s = 1.5;  // ttc_max_s / 2
   double danger_ttc_s = 1.0;
   double warning_clearance_m = 1.0;  // 2 * d_min_m
-  double alarm_hold_s = 0.5;         // a level falls only after this long below it (no chatter)
+  // The TTC from the commanded velocity counts it this much faster: flying on the estimate, the
+  // loop overshoots a ramp by up to 13 % (measured in the twin).
+  double commanded_speed_margin = 0.2;
+  double alarm_hold_s = 0.5;  // a level falls only after this long below it (no chatter)
 
   // The hard minimum distance (the limiter).
   double d_min_m = 0.5;  // hull-to-obstacle distance the vehicle must never get under

@@ -23,6 +23,7 @@ control:
   yaw_p_per_s: 1.5
   velocity_p_rad_per_mps: 0.3    # ... velocity to attitude (inner)
   velocity_i_rad_per_m: 0.06
+  max_accel_mps2: 1.5            # the reference ramps: a stick's step overshot by a quarter
   max_tilt_rad: 0.3
   bias_learning_s: 4.0           # pitch bias learned while hovering after each takeoff
   goto_tolerance_m: 0.10
