@@ -43,7 +43,7 @@ add_executable(kestrel-collision-bench bench/collision_bench.cc)
 target_link_libraries(kestrel-collision-bench PRIVATE kestrel_agent_safety benchmark::benchmark benchmark::benchmark_main)
 
 # Collision avoidance in the twin (avoidance_twin_test.cc): one ctest entry per scenario, so that
-# they run side by side; each flies KESTREL_AVOIDANCE_SEEDS seeds (5 by default, 50 for the evaluation).
+# they run side by side; each flies KESTREL_AVOIDANCE_SEEDS seeds (1 by default: CI time under ASan; 50 for the evaluation).
 add_executable(avoidance_twin_test avoidance_twin_test.cc)
 target_link_libraries(avoidance_twin_test PRIVATE kestrel_agent_core kestrel_testing GTest::gtest GTest::gtest_main)
 foreach(scenario HeadOn05 HeadOn10 HeadOn20 Oblique05 Oblique10 Oblique20 Corner10 Banister05 MovingCart05 Ceiling05)

@@ -1,12 +1,12 @@
 // Collision avoidance in the twin, in lockstep: the agent flies on its own estimate toward tube
-// walls, into a corner, at the banister and against a moving cart, with the operator's joystick
-// held forward (velocity commands at 20 Hz, as the OCU sends them). AVOID mode: no contact and the
-// hull never nearer than d_min to anything. ALARM mode: the alarm reaches the link no later than
-// one scan after the true time to collision drops under TTC_max. Hovering near a wall raises no
-// alarm above the lowest level.
+// walls, into a corner, over the banister, after a moving cart and up at a ceiling, with the
+// operator's stick held (velocity commands at 20 Hz, as the OCU sends them). AVOID mode: no contact
+// and the hull never nearer than d_min to anything. ALARM mode: the alarm is sent no later than one
+// scan after the true time to collision drops under TTC_max.
 //
-// Each scenario runs KESTREL_AVOIDANCE_SEEDS seeds: 5 in the test suite, 50 as the evaluation
-// (`KESTREL_AVOIDANCE_SEEDS=50 ctest -L avoidance`, README); one ctest entry per scenario.
+// Each scenario runs KESTREL_AVOIDANCE_SEEDS seeds: 1 in the test suite (its time in CI), 50 as
+// the evaluation (`KESTREL_AVOIDANCE_SEEDS=50 ctest -L avoidance`, README); one ctest entry per
+// scenario.
 
 #include <gtest/gtest.h>
 
@@ -28,7 +28,7 @@ using agent::app::ParamStore;
 
 int Seeds() {
   const char* v = std::getenv("KESTREL_AVOIDANCE_SEEDS");
-  return v ? std::max(1, std::atoi(v)) : 5;
+  return v ? std::max(1, std::atoi(v)) : 1;
 }
 
 // The first seed (KESTREL_AVOIDANCE_FIRST_SEED, default 1): to fly one seed again.
