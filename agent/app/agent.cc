@@ -188,13 +188,8 @@ void Agent::Tick(Time now) {
   ReadSensors(now);
   estimate_ = localization_->Estimate(now);
   const control::VehicleState state = vehicle_state();
-  {
-    // The velocity the loops were last asked to fly, in the levelled body frame.
-    const double c = std::cos(state.yaw_rad), s = std::sin(state.yaw_rad);
-    const Eigen::Vector3d& w = last_velocity_command_;
-    guard_->Update(now, OwnVelocityBody(state),
-                   Eigen::Vector2d(c * w.x() + s * w.y(), -s * w.x() + c * w.y()));
-  }
+  // The velocity the loops were last asked to fly, beside the estimated one.
+  guard_->Update(now, OwnVelocityBody(state), HeadingFrame(last_velocity_command_, state.yaw_rad));
   RunFailsafes(state, now);
   if (mission_) RunMission(state, now);
   const control::Setpoint sp = modes_->Update(state, now);

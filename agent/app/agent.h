@@ -147,6 +147,8 @@ class Agent : public link::OperatorHandler {
   // alarm rose this tick.
   bool ForwardCollisionAlarms(Time now);
   Eigen::Vector2d OwnVelocityBody(const control::VehicleState& state) const;
+  // The horizontal part of a world-frame velocity in the levelled body (heading) frame.
+  static Eigen::Vector2d HeadingFrame(const Eigen::Vector3d& v_world, double yaw_rad);
   void ReportGuardInput(const std::string& problem, Time now);
   protocol::CollisionStatus CollisionStatusMessage() const;
   void PublishTelemetry(Time now);

@@ -36,11 +36,15 @@ safety::FailsafeOptions Agent::FailsafeOptionsFromParams() const {
   return f;
 }
 
+Eigen::Vector2d Agent::HeadingFrame(const Eigen::Vector3d& v_world, double yaw_rad) {
+  const double c = std::cos(yaw_rad), s = std::sin(yaw_rad);
+  return {c * v_world.x() + s * v_world.y(), -s * v_world.x() + c * v_world.y()};
+}
+
 Eigen::Vector2d Agent::OwnVelocityBody(const control::VehicleState& state) const {
   // The estimate's while the localization holds, else what the vehicle was told to fly.
-  const Eigen::Vector3d& v = state.position_valid ? state.velocity_mps : last_velocity_command_;
-  const double c = std::cos(state.yaw_rad), s = std::sin(state.yaw_rad);
-  return {c * v.x() + s * v.y(), -s * v.x() + c * v.y()};
+  return HeadingFrame(state.position_valid ? state.velocity_mps : last_velocity_command_,
+                      state.yaw_rad);
 }
 
 void Agent::RunFailsafes(const control::VehicleState& state, Time now) {
@@ -90,7 +94,7 @@ protocol::CollisionStatus Agent::CollisionStatusMessage() const {
   m.scan_id = last_scan_id_;
   m.avoid = params_.GetInt("collision.mode") == 1 ? 1 : 0;
   m.limiting = last_limit_.limited ? 1 : 0;
-  m.level = static_cast<protocol::AlarmLevel>(guard_->MaxLevel());
+  m.level = guard_->MaxLevel();
   const Eigen::Vector2d push = guard_->RepulsionBody();
   m.repulsion_mps[0] = static_cast<float>(push.x());
   m.repulsion_mps[1] = static_cast<float>(push.y());
@@ -103,7 +107,7 @@ protocol::CollisionStatus Agent::CollisionStatusMessage() const {
     s.clearance_m = std::isfinite(g.clearance_m) ? static_cast<float>(g.clearance_m) : -1.0f;
     s.closing_speed_mps = static_cast<float>(-g.v_rho_mps);
     s.ttc_s = std::isfinite(g.ttc_s) ? static_cast<float>(g.ttc_s) : -1.0f;
-    s.level = static_cast<protocol::AlarmLevel>(g.level);
+    s.level = g.level;
     s.stale = g.stale ? 1 : 0;
     m.guards.push_back(s);
   };
@@ -134,7 +138,7 @@ bool Agent::ForwardCollisionAlarms(Time now) {
     if (mode == protocol::FlightMode::kLanded) continue;
     if (change.guard == safety::kDownGuard && near_ground_by_choice) continue;
     alarm_rose = true;
-    const auto level = static_cast<protocol::AlarmLevel>(change.level);
+    const auto level = change.level;
     alarm_records_.push_back({now, change.guard, level});
     if (level < protocol::AlarmLevel::kWarning) continue;
     // Warnings and dangers also go to the event log, at most once a second per guard.

@@ -95,20 +95,6 @@ const CollisionOptions& Validated(const CollisionOptions& options) {
 
 }  // namespace
 
-const char* AlarmLevelName(AlarmLevel level) {
-  switch (level) {
-    case AlarmLevel::kClear:
-      return "clear";
-    case AlarmLevel::kCaution:
-      return "caution";
-    case AlarmLevel::kWarning:
-      return "warning";
-    case AlarmLevel::kDanger:
-      return "danger";
-  }
-  return "unknown";
-}
-
 CollisionGuard::CollisionGuard(const CollisionOptions& options)
     : options_(Validated(options)), vertical_{Guard(options.filter), Guard(options.filter)} {
   const double span_rad = options_.span_deg * kPi / 180.0;

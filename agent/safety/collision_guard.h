@@ -14,6 +14,7 @@
 #include "agent/drivers/range_sensor.h"
 #include "agent/safety/collision_options.h"
 #include "agent/safety/range_ttc_filter.h"
+#include "shared/protocol/messages.h"
 #include "shared/time/time.h"
 
 namespace kestrel::agent::safety {
@@ -27,10 +28,8 @@ namespace kestrel::agent::safety {
 //   kCaution: TTC < ttc_max_s;
 //   kClear:   otherwise.
 // A level rises at once and falls only after alarm_hold_s below it.
-enum class AlarmLevel : uint8_t { kClear, kCaution, kWarning, kDanger };
-
-// Returns "clear", "caution", "warning" or "danger".
-const char* AlarmLevelName(AlarmLevel level);
+// The levels are the protocol's (the OCU shows them as they are; protocol::ToString names them).
+using AlarmLevel = protocol::AlarmLevel;
 
 // Guard numbers outside the sectors' 0..sectors-1.
 inline constexpr int kNoGuard = -1;
