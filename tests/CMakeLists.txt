@@ -46,7 +46,8 @@ target_link_libraries(kestrel-collision-bench PRIVATE kestrel_agent_safety bench
 # they run side by side; each flies KESTREL_AVOIDANCE_SEEDS seeds (1 by default: CI time under ASan; 50 for the evaluation).
 add_executable(avoidance_twin_test avoidance_twin_test.cc)
 target_link_libraries(avoidance_twin_test PRIVATE kestrel_agent_core kestrel_testing GTest::gtest GTest::gtest_main)
-foreach(scenario HeadOn05 HeadOn10 HeadOn20 Oblique05 Oblique10 Oblique20 Corner10 Banister05 MovingCart05 Ceiling05)
+foreach(scenario HeadOn05 HeadOn10 HeadOn20 Oblique05 Oblique10 Oblique20 Corner10 Banister05 MovingCart05 OncomingCart
+                 Ceiling05)
   add_test(NAME avoidance_${scenario} COMMAND avoidance_twin_test --gtest_filter=Twin/AvoidanceTest.*/${scenario})
   set_tests_properties(avoidance_${scenario} PROPERTIES TIMEOUT 900 LABELS avoidance
                        ENVIRONMENT "KESTREL_SOURCE_DIR=${PROJECT_SOURCE_DIR}")

@@ -50,6 +50,10 @@ struct Scenario {
   // the wall). Started in the air instead, a 10 mg bias becomes a descent of metres.
   bool from_takeoff = false;
   double up_mps = 0;  // the vertical stick
+  // Landed here (yaw_deg) instead of at the world's start, when set.
+  std::optional<Eigen::Vector3d> takeoff_m = std::nullopt;
+  // With the stick centred, an obstacle comes at the vehicle: it must make way at least this fast.
+  double made_way_mps = 0;
   // The push's speed, horizontal and vertical.
   double speed_mps() const { return std::hypot(velocity_body_mps.norm(), up_mps); }
 };
@@ -64,37 +68,57 @@ struct Outcome {
   std::optional<Time> true_ttc_cross, first_alarm;
 };
 
-// The true time to collision: the hull swept along its horizontal velocity (rays from 27 points
-// of the box) against the world as it is now, at the closing speed (the vehicle's own, plus a
-// moving obstacle's toward it when that is what the sweep meets). Infinite when not moving.
-double TrueTtc(const Agent& a, Time now) {
+// The hull swept from where it is along dir (rays from 27 points of the box) against the world as
+// it is now: the nearest hit, and what it is.
+std::optional<agent::sim::SurfaceHit> SweepHull(const Agent& a, const Eigen::Vector3d& dir) {
   const agent::sim::BodyState& t = a.twin().truth();
-  Eigen::Vector3d dir(t.velocity_world.x(), t.velocity_world.y(), 0);
-  const double speed = dir.norm();
-  if (speed < 0.2) return std::numeric_limits<double>::infinity();
-  dir /= speed;
   const double c = std::cos(t.yaw_rad), s = std::sin(t.yaw_rad);
-  double best = std::numeric_limits<double>::infinity();
-  double closing = speed;
+  std::optional<agent::sim::SurfaceHit> nearest;
   for (double x : {-0.345, 0.0, 0.345}) {
     for (double y : {-0.28, 0.0, 0.28}) {
       for (double z : {-0.1, 0.0, 0.1}) {
         const Eigen::Vector3d p =
             t.position_world + Eigen::Vector3d(c * x - s * y, s * x + c * y, z);
         const auto hit = a.twin().world_now().CastRay(p, dir, 30.0);
-        if (!hit || hit->distance_m >= best) continue;
-        best = hit->distance_m;
-        closing = speed;
-        for (const agent::sim::MovingObstacle& m : a.twin().world().moving_obstacles) {
-          if (hit->what != m.name) continue;
-          const double t_s = ToSeconds(now);
-          const Eigen::Vector3d v_obstacle = (m.CenterAt(t_s + 0.01) - m.CenterAt(t_s)) / 0.01;
-          closing = speed - v_obstacle.dot(dir);
-        }
+        if (hit && (!nearest || hit->distance_m < nearest->distance_m)) nearest = hit;
       }
     }
   }
-  return closing > 0 ? best / closing : std::numeric_limits<double>::infinity();
+  return nearest;
+}
+
+// The true time to collision: the hull swept along its horizontal velocity, at the closing speed
+// (the vehicle's own, plus a moving obstacle's toward it when that is what the sweep meets), and
+// along its velocity relative to each moving obstacle (one coming at a hovering vehicle).
+// Infinite when nothing closes.
+double TrueTtc(const Agent& a, Time now) {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  const Eigen::Vector3d own(a.twin().truth().velocity_world.x(),
+                            a.twin().truth().velocity_world.y(), 0);
+  const double t_s = ToSeconds(now);
+  auto obstacle_velocity = [&](const agent::sim::MovingObstacle& m) {
+    Eigen::Vector3d v = (m.CenterAt(t_s + 0.01) - m.CenterAt(t_s)) / 0.01;
+    v.z() = 0;
+    return v;
+  };
+  double best = kInf;
+  if (own.norm() >= 0.2) {
+    const Eigen::Vector3d dir = own.normalized();
+    if (const auto hit = SweepHull(a, dir)) {
+      double closing = own.norm();
+      for (const agent::sim::MovingObstacle& m : a.twin().world().moving_obstacles) {
+        if (hit->what == m.name) closing -= obstacle_velocity(m).dot(dir);
+      }
+      if (closing > 0) best = hit->distance_m / closing;
+    }
+  }
+  for (const agent::sim::MovingObstacle& m : a.twin().world().moving_obstacles) {
+    const Eigen::Vector3d relative = own - obstacle_velocity(m);
+    if (relative.norm() < 0.2) continue;
+    const auto hit = SweepHull(a, relative.normalized());
+    if (hit && hit->what == m.name) best = std::min(best, hit->distance_m / relative.norm());
+  }
+  return best;
 }
 
 std::unique_ptr<Agent> MakeAgent(const Scenario& s, uint64_t seed, bool avoid, bool serve_link,
@@ -112,10 +136,11 @@ std::unique_ptr<Agent> MakeAgent(const Scenario& s, uint64_t seed, bool avoid, b
   setup.bind_address = "127.0.0.1";
   setup.key = key;
   setup.log = [](const std::string&) {};
-  if (!s.from_takeoff) {
+  if (!s.from_takeoff || s.takeoff_m) {
     agent::sim::StartPose start;
-    start.position_m = s.start_m;
+    start.position_m = s.takeoff_m.value_or(s.start_m);
     start.yaw_rad = s.yaw_deg * M_PI / 180;
+    start.landed = s.takeoff_m.has_value();
     setup.start = start;
   }
   std::string error;
@@ -218,10 +243,21 @@ std::vector<Scenario> Scenarios() {
       // from there.)
       {"Banister05", "boiler", {3.8, 5.3, 6.65}, 90, 0.5 * kForward, 12, true},
       // Down the multifloor corridor after the cart, which moves off at 0.4 m/s: the vehicle closes
-      // on it at 0.1 m/s and must keep d_min behind it. (A cart coming the other way is not in
-      // the evaluation: stopped and backing off blind, the vehicle is caught,
-      // docs/flight_safety.md.)
+      // on it at 0.1 m/s and must keep d_min behind it.
       {"MovingCart05", "multifloor", {1.5, 6.0, 0.8}, 0, 0.5 * kForward, 10, true},
+      // The cart comes down the corridor at a vehicle hovering with the stick centred, facing it:
+      // the vehicle must back away, blind, along the corridor (2 m wide: the hull passes its walls
+      // 0.6 m off), until the cart turns at the corridor's end. Taken off where it hovers.
+      {"OncomingCart",
+       "multifloor",
+       {12.0, 6.0, 0.8},
+       180,
+       Eigen::Vector2d::Zero(),
+       30,
+       true,
+       0,
+       Eigen::Vector3d(12.0, 6.0, 0.1),
+       0.35},
       // Straight up at the ground floor's ceiling (the slab's underside at 3.0 m): the up sensor
       // guards it the same way.
       {"Ceiling05", "multifloor", {1.5, 6.0, 1.2}, 0, Eigen::Vector2d::Zero(), 8, true, 0.5},
@@ -240,6 +276,7 @@ TEST_P(AvoidanceTest, NoContactAndNeverCloserThanDmin) {
     EXPECT_GE(o.min_clearance_m, 0.5) << s.name << " seed " << seed;
     // It did fly toward the obstacle, at the speed asked (within the loop's overshoot).
     EXPECT_GE(o.max_speed_mps, 0.75 * s.speed_mps()) << s.name << " seed " << seed;
+    EXPECT_GE(o.max_speed_mps, s.made_way_mps) << s.name << " seed " << seed;
     worst = std::min(worst, o.min_clearance_m);
   }
   RecordProperty("worst_min_clearance_m", std::to_string(worst));

@@ -244,7 +244,7 @@ drivers::AttitudeCommand Agent::Fly(const control::Setpoint& sp, const control::
     const Eigen::Vector3d& w = ref.velocity_world_mps;
     Eigen::Vector3d body(c * w.x() + s * w.y(), -s * w.x() + c * w.y(), w.z());
     if (params_.GetInt("collision.mode") == 1) body.head<2>() += guard_->RepulsionBody();
-    last_limit_ = guard_->Limit(body, now, sp.floor_allowed, OwnVelocityBody(state));
+    last_limit_ = guard_->Limit(body, now, sp.floor_allowed);
     if (last_limit_.limited) ++limited_ticks_;
     const Eigen::Vector3d& b = last_limit_.velocity_body_mps;
     ref.velocity_world_mps = {c * b.x() - s * b.y(), s * b.x() + c * b.y(), b.z()};

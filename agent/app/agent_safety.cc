@@ -21,6 +21,7 @@ safety::CollisionOptions Agent::CollisionOptionsFromParams() const {
   c.hull_half_size_m += Eigen::Vector3d::Constant(params_.Get("collision.hull_margin_m"));
   c.response_time_s = params_.Get("collision.response_time_s");
   c.blind_max_speed_mps = params_.Get("collision.blind_max_speed_mps");
+  c.obstacle_headway_s = params_.Get("collision.obstacle_headway_s");
   return c;
 }
 

@@ -114,6 +114,8 @@ const std::vector<ParamSpec>& AgentParamSpecs() {
         "the deceleration the distance limit counts on"),
       D("collision.response_time_s", 0.3, 0.0, 2.0, "s",
         "control and vehicle response added to the scan's age by the distance limit"),
+      D("collision.obstacle_headway_s", 1.0, 0.0, 5.0, "s",
+        "an obstacle coming at the vehicle is kept this many seconds of its speed beyond d_min"),
       D("collision.blind_max_speed_mps", 0.3, 0.0, 1.0, "m/s",
         "largest speed toward the laser's blind cone behind (0: blocked; backing off from an "
         "obstacle in front may always go faster)"),

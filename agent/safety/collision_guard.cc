@@ -32,6 +32,20 @@ std::string Format(const char* format, double a, double b = 0, double c = 0, dou
   return buffer;
 }
 
+constexpr double kSameObjectM = 0.3;  // a bin this near its sector's minimum sees the same object
+// Neighbouring bins on one surface differ by less than this (a wall at 70° of incidence, 1 m off,
+// steps 0.12 m per 2.5° bin); more is an edge between objects.
+constexpr double kSameSurfaceStepM = 0.15;
+// An object's nearest distance is compared with its distance this long ago (the laser's 3 cm
+// noise over it: under 0.1 m/s), and its bins' oncoming speed smoothed by this much per scan (a
+// third of the noise left; 0.25 s to settle at 40 Hz).
+constexpr double kOncomingBaselineS = 0.4;
+constexpr double kOncomingSmoothing = 0.2;
+// Bins that saw another object then (one that came into view, or left it) are not compared: an
+// object is taken for the same when it moved less than this speed (plus the vehicle's) allows.
+constexpr double kMaxOncomingMps = 1.5;
+constexpr size_t kRecentScans = 24;
+
 // The half-plane direction . h <= cap.
 struct HalfPlane {
   Eigen::Vector2d direction;
@@ -114,6 +128,8 @@ CollisionGuard::CollisionGuard(const CollisionOptions& options)
   bin_width_rad_ = 2.0 * kPi / bins;
   bins_.resize(bins);
   bin_min_clearance_.resize(bins);
+  bin_min_normal_.resize(bins, Eigen::Vector2d::UnitX());
+  bin_min_point_.resize(bins, Eigen::Vector2d::Zero());
   for (int j = 0; j < bins; ++j) {
     const double c = BinCenterRad(j);
     bins_[j].direction = Eigen::Vector2d(std::cos(c), std::sin(c));
@@ -145,6 +161,40 @@ double CollisionGuard::HullExtentM(double angle_rad) const {
   const double along_x = c > 1e-12 ? options_.hull_half_size_m.x() / c : kInf;
   const double along_y = s > 1e-12 ? options_.hull_half_size_m.y() / s : kInf;
   return std::min(along_x, along_y);
+}
+
+double CollisionGuard::HullDistanceM(const Eigen::Vector2d& point, const Eigen::Vector2d& bearing,
+                                     double extent_m, Eigen::Vector2d* normal) const {
+  const Eigen::Vector2d half = options_.hull_half_size_m.head<2>();
+  const Eigen::Vector2d nearest = point.cwiseMax(-half).cwiseMin(half);
+  const Eigen::Vector2d gap = point - nearest;
+  const double distance = gap.norm();
+  if (distance < 1e-6) {
+    // On or inside the hull: how deep along the bearing, backed off along it.
+    *normal = bearing;
+    return point.norm() - extent_m;
+  }
+  *normal = gap / distance;
+  return distance;
+}
+
+double CollisionGuard::HullReachesS(const Eigen::Vector2d& point,
+                                    const Eigen::Vector2d& velocity) const {
+  // The point moves at -velocity relative to the hull: when does it enter the box (slab test)?
+  const Eigen::Vector2d half = options_.hull_half_size_m.head<2>();
+  double enter = 0, leave = kInf;
+  for (int a = 0; a < 2; ++a) {
+    const double rate = -velocity[a];
+    if (std::abs(rate) < 1e-12) {
+      if (std::abs(point[a]) > half[a]) return kInf;
+      continue;
+    }
+    const double t1 = (-half[a] - point[a]) / rate;
+    const double t2 = (half[a] - point[a]) / rate;
+    enter = std::max(enter, std::min(t1, t2));
+    leave = std::min(leave, std::max(t1, t2));
+  }
+  return enter <= leave ? enter : kInf;
 }
 
 double CollisionGuard::AllowedSpeedMps(double clearance_m, double latency_s) const {
@@ -214,6 +264,7 @@ std::string CollisionGuard::AddScan(const drivers::RangeScan& scan) {
       beam.sector = SectorOfAngle(angle);
       beam.bin = BinOfAngle(angle);
       beam.extent_m = HullExtentM(angle);
+      beam.unit = Eigen::Vector2d(std::cos(angle), std::sin(angle));
       bins_[beam.bin].seen = true;
       bins_[beam.bin].sector = beam.sector;
     }
@@ -252,8 +303,15 @@ std::string CollisionGuard::AddScan(const drivers::RangeScan& scan) {
       continue;
     }
     const Beam& beam = beam_map_[k];
-    const double clearance = r - beam.extent_m;
-    bin_min_clearance_[beam.bin] = std::min(bin_min_clearance_[beam.bin], clearance);
+    // The hull's distance, not the range less the hull along the beam: a wall beside the hull
+    // keeps its distance while the vehicle flies along it, so its filter reads no closing speed.
+    Eigen::Vector2d normal;
+    const double clearance = HullDistanceM(r * beam.unit, beam.unit, beam.extent_m, &normal);
+    if (clearance < bin_min_clearance_[beam.bin]) {
+      bin_min_clearance_[beam.bin] = clearance;
+      bin_min_normal_[beam.bin] = normal;
+      bin_min_point_[beam.bin] = r * beam.unit;
+    }
     if (beam.sector >= 0) {
       sector_min_range_[beam.sector] = std::min<double>(sector_min_range_[beam.sector], r);
       sector_min_clearance_[beam.sector] = std::min(sector_min_clearance_[beam.sector], clearance);
@@ -268,9 +326,14 @@ std::string CollisionGuard::AddScan(const drivers::RangeScan& scan) {
     if (bin_min_clearance_[j] < kInf) {
       bins_[j].has_data = true;
       bins_[j].clearance_m = bin_min_clearance_[j];
+      bins_[j].normal = bin_min_normal_[j];
+      bins_[j].point = bin_min_point_[j];
       bins_[j].time = scan.time;
     }
   }
+  UpdateOncoming(scan.time);
+  recent_bins_.push_back({scan.time, bin_min_clearance_});
+  while (recent_bins_.size() > kRecentScans) recent_bins_.pop_front();
   for (int i = 0; i < options_.sectors; ++i) {
     if (sector_min_clearance_[i] < kInf) {
       FuseGuard(&guards_[i], sector_min_clearance_[i], sector_min_range_[i], scan.time);
@@ -349,24 +412,29 @@ void CollisionGuard::UpdateGuard(int id, Guard* guard, Time now) {
     s.v_rho_mps = guard->filter.v_rho_mps();
     s.ttc_s = RangeTtcFilter::TimeToCollision(s.clearance_m, s.v_rho_mps);
     filter_ttc_s = s.ttc_s;
-    // A bin of the sector closing sooner than the sector's nearest object speaks for its TTC,
-    // by the vehicle's own or commanded velocity along it: the sector's nearest object (a side
-    // wall at 45°) can hide the wall ahead, and the filter lags while the vehicle speeds up. (Not
-    // by a filter per bin: body-fixed bins see every wall slide past while the vehicle yaws.)
+    // A bin of the sector the hull would reach sooner than the sector's nearest object speaks
+    // for its TTC, at the vehicle's own or commanded velocity: the sector's nearest object (a side
+    // wall at 45°) can hide the wall ahead, and the filter lags while the vehicle speeds up. The
+    // hull is swept along the velocity, so that a wall's echoes it would pass beside do not count.
+    // (Not by a filter per bin: body-fixed bins see every wall slide past while the vehicle yaws.)
+    // The velocity loop overshoots what it is commanded by a few per cent.
+    const Eigen::Vector2d commanded =
+        (1.0 + options_.commanded_speed_margin) * commanded_velocity_body_mps_;
     for (const Bin& bin : bins_) {
       if (bin.sector != id || !bin.has_data) continue;
       if (ToSeconds(now - bin.time) >= stale_after) continue;
-      double closing = 0;
-      // The velocity loop overshoots what it is commanded by a few per cent.
-      const double commanded =
-          (1.0 + options_.commanded_speed_margin) * commanded_velocity_body_mps_.dot(bin.direction);
-      for (const double along : {own_velocity_body_mps_.dot(bin.direction), commanded}) {
-        if (std::isfinite(along) && along > options_.closing_speed_min_mps) {
-          closing = std::max(closing, along);
-        }
+      for (const Eigen::Vector2d& v : {own_velocity_body_mps_, commanded}) {
+        if (!v.allFinite() || v.norm() <= options_.closing_speed_min_mps) continue;
+        s.ttc_s = std::min(s.ttc_s, HullReachesS(bin.point, v));
       }
-      if (closing <= 0) continue;
-      s.ttc_s = std::min(s.ttc_s, RangeTtcFilter::TimeToCollision(bin.clearance_m, -closing));
+      // An object coming at the vehicle, which the sector's minimum can hide (a corridor's walls
+      // at the sector's edge are nearer than a cart coming down it).
+      if (bin.oncoming_mps > options_.closing_speed_min_mps) {
+        const double own_mps = own_velocity_body_mps_.allFinite()
+                                   ? std::max(0.0, own_velocity_body_mps_.dot(bin.normal))
+                                   : 0.0;
+        s.ttc_s = std::min(s.ttc_s, std::max(0.0, bin.clearance_m) / (bin.oncoming_mps + own_mps));
+      }
     }
   } else {
     s.age_s = kInf;
@@ -450,13 +518,81 @@ double CollisionGuard::VerticalCap(const Guard& guard, Time now) const {
   return AllowedSpeedMps(guard.clearance_raw_m, age_s + options_.response_time_s);
 }
 
-namespace {
-constexpr double kSameObjectM = 0.3;  // a bin this near its sector's minimum sees the same object
-}  // namespace
+void CollisionGuard::UpdateOncoming(Time scan_time) {
+  const int n = static_cast<int>(bins_.size());
+  const BinSnapshot* baseline = nullptr;  // the newest at least kOncomingBaselineS old
+  for (const BinSnapshot& snapshot : recent_bins_) {
+    if (ToSeconds(scan_time - snapshot.time) >= kOncomingBaselineS) baseline = &snapshot;
+  }
+  auto fresh = [&](int j) { return bins_[j].has_data && bins_[j].time == scan_time; };
+  const double own_mps = own_velocity_body_mps_.allFinite() ? own_velocity_body_mps_.norm() : 0.0;
+  const double gate_m =
+      baseline ? (kMaxOncomingMps + own_mps) * ToSeconds(scan_time - baseline->time) : 0.0;
+  // Objects are runs of neighbouring bins on one surface; start after an edge so that none
+  // wraps around (a full turn of one surface has no edge: then from bin 0).
+  int start = 0;
+  for (int j = 0; j < n; ++j) {
+    const int prev = (j + n - 1) % n;
+    if (!fresh(j)) continue;
+    if (!fresh(prev) ||
+        std::abs(bins_[j].clearance_m - bins_[prev].clearance_m) > kSameSurfaceStepM) {
+      start = j;
+      break;
+    }
+  }
+  std::vector<int> object;
+  auto close_object = [&]() {
+    if (object.empty()) return;
+    int nearest = object.front();
+    double then_m = kInf;
+    for (const int j : object) {
+      if (bins_[j].clearance_m < bins_[nearest].clearance_m) nearest = j;
+      if (baseline && std::abs(baseline->clearance_m[j] - bins_[j].clearance_m) <= gate_m) {
+        then_m = std::min(then_m, baseline->clearance_m[j]);
+      }
+    }
+    // A run whose nearest bin has a nearer neighbour beyond its edge is a slice of a surface seen
+    // at grazing incidence (the next slice nearer): its nearest point is not the surface's and
+    // slides along it as the vehicle moves.
+    bool slice = false;
+    for (const int beyond : {(object.front() + n - 1) % n, (object.back() + 1) % n}) {
+      const bool next_to_nearest = beyond == (nearest + n - 1) % n || beyond == (nearest + 1) % n;
+      if (next_to_nearest && fresh(beyond) &&
+          bins_[beyond].clearance_m < bins_[nearest].clearance_m)
+        slice = true;
+    }
+    // A static object's nearest distance changes by the vehicle's own motion along its nearest
+    // point's normal alone; what it closes beyond that, it moves.
+    double speed = 0;
+    if (!slice && std::isfinite(then_m) && own_velocity_body_mps_.allFinite()) {
+      speed = (then_m - bins_[nearest].clearance_m) / ToSeconds(scan_time - baseline->time) -
+              own_velocity_body_mps_.dot(bins_[nearest].normal);
+      speed =
+          std::clamp(speed, -options_.filter.max_abs_v_rho_mps, options_.filter.max_abs_v_rho_mps);
+    }
+    for (const int j : object) {
+      bins_[j].oncoming_mps += kOncomingSmoothing * (speed - bins_[j].oncoming_mps);
+    }
+    object.clear();
+  };
+  for (int k = 0; k < n; ++k) {
+    const int j = (start + k) % n;
+    if (!fresh(j)) {
+      close_object();
+      bins_[j].oncoming_mps = 0;
+      continue;
+    }
+    if (!object.empty() &&
+        std::abs(bins_[j].clearance_m - bins_[object.back()].clearance_m) > kSameSurfaceStepM) {
+      close_object();
+    }
+    object.push_back(j);
+  }
+  close_object();
+}
 
 LimitResult CollisionGuard::Limit(const Eigen::Vector3d& velocity_body_mps, Time now,
-                                  bool floor_allowed,
-                                  const Eigen::Vector2d& own_velocity_body_mps) const {
+                                  bool floor_allowed) const {
   LimitResult result;
   result.velocity_body_mps = velocity_body_mps;
   if (!velocity_body_mps.allFinite()) {
@@ -487,24 +623,19 @@ LimitResult CollisionGuard::Limit(const Eigen::Vector3d& velocity_body_mps, Time
     if (!BinUsable(bin, now)) continue;
     const double latency = ToSeconds(now - bin.time) + options_.response_time_s;
     double allowed = AllowedSpeedMps(bin.clearance_m, latency);
-    // An obstacle coming toward the vehicle: what the sector closes faster than the vehicle's own
-    // motion along the bin explains. The vehicle may approach that much slower, or must back off.
-    if (bin.sector >= 0 && own_velocity_body_mps.allFinite()) {
-      const SectorState& sector = sector_states_[bin.sector];
-      // Only the bins that see what the sector's filter tracks (its nearest object), not the
-      // side walls that share the sector with it.
-      const bool same_object = bin.clearance_m < sector.clearance_m + kSameObjectM;
-      if (!sector.stale && std::isfinite(sector.v_rho_mps) && same_object) {
-        const double obstacle_mps = -sector.v_rho_mps - own_velocity_body_mps.dot(bin.direction);
-        if (obstacle_mps > options_.closing_speed_min_mps) allowed -= obstacle_mps;
-      }
+    // An obstacle coming toward the vehicle: the vehicle may approach that much slower, or must
+    // back off, and keeps the headway's distance more.
+    if (bin.oncoming_mps > options_.closing_speed_min_mps) {
+      const double headway_m = bin.oncoming_mps * options_.obstacle_headway_s;
+      allowed = AllowedSpeedMps(bin.clearance_m - headway_m, latency) - bin.oncoming_mps;
     }
     if (allowed >= 2.0 * bound) continue;  // cannot cut the bounding square
-    planes.push_back({bin.direction, allowed});
-    note(command.dot(bin.direction) - allowed, static_cast<int>(j));
+    planes.push_back({bin.normal, allowed});
+    note(command.dot(bin.normal) - allowed, static_cast<int>(j));
   }
   Eigen::Vector2d h = command;
   bool boxed_in = false;
+  double eased_mps = 0;    // boxed in: how much slower every back-off is than asked
   double retreat_mps = 0;  // the fastest back-off a bin asks for
   for (const HalfPlane& plane : planes) retreat_mps = std::max(retreat_mps, -plane.cap);
   if (limiting != kNoGuard) {
@@ -517,9 +648,29 @@ LimitResult CollisionGuard::Limit(const Eigen::Vector3d& velocity_body_mps, Time
       for (HalfPlane& plane : approach) plane.cap = std::max(plane.cap, 0.0);
       const Eigen::Vector2d stop = ProjectOntoHalfPlanes(command, approach, bound);
       if (!h.allFinite()) {
-        // Inside d_min on opposite sides: no velocity backs off from all; only stop approaching.
-        h = stop;
+        // Inside d_min on opposite sides: no velocity backs off from all as fast as each asks.
+        // Every back-off is eased by the same least amount that leaves a way out (at most all of
+        // it: then only approaching is stopped), so the deepest still backs off the fastest.
+        auto eased = [&](double by) {
+          std::vector<HalfPlane> out = planes;
+          for (HalfPlane& plane : out) {
+            if (plane.cap < 0) plane.cap = std::min(0.0, plane.cap + by);
+          }
+          return out;
+        };
+        double feasible = retreat_mps, infeasible = 0;
+        for (int k = 0; k < 16; ++k) {
+          const double mid = 0.5 * (feasible + infeasible);
+          if (ProjectOntoHalfPlanes(command, eased(mid), bound).allFinite()) {
+            feasible = mid;
+          } else {
+            infeasible = mid;
+          }
+        }
+        h = ProjectOntoHalfPlanes(command, eased(feasible), bound);
+        if (!h.allFinite()) h = stop;
         boxed_in = true;
+        eased_mps = feasible;
       } else {
         const double longest =
             std::max(stop.norm(), std::max(options_.max_retreat_mps, retreat_mps));
@@ -581,7 +732,10 @@ LimitResult CollisionGuard::Limit(const Eigen::Vector3d& velocity_body_mps, Time
     } else {
       result.reason = where + Format(": clearance %.2f m (d_min %.2f m) cut %.2f m/s",
                                      bin.clearance_m, options_.d_min_m, largest_cut);
-      if (boxed_in) result.reason += "; inside d_min on opposite sides, not backing off";
+      if (boxed_in) {
+        result.reason +=
+            Format("; inside d_min on opposite sides, backing off %.2f m/s slower", eased_mps);
+      }
     }
   }
   return result;

@@ -6,6 +6,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <deque>
 #include <limits>
 #include <string>
 #include <vector>
@@ -138,13 +139,10 @@ class CollisionGuard {
   // Returns velocity_body_mps (levelled body frame, z up) limited by the hard minimum distance at
   // now, with floor_allowed lifting the floor limit (take-off and landing). A non-finite command
   // gives zero.
-  // own_velocity_body_mps, the vehicle's own horizontal velocity (the estimate, or the last
-  // command when there is none), lets the limit tell an obstacle that comes toward the vehicle
-  // from one the vehicle flies toward: a sector's closing speed beyond the vehicle's own is the
-  // obstacle's, and the vehicle must make way for it (into the blind cone too, if that is the way
-  // back).
-  LimitResult Limit(const Eigen::Vector3d& velocity_body_mps, Time now, bool floor_allowed,
-                    const Eigen::Vector2d& own_velocity_body_mps = Eigen::Vector2d::Zero()) const;
+  // An object coming toward the vehicle (its nearest distance closing faster than the vehicle's
+  // own velocity, given to Update, explains) is kept obstacle_headway_s of its speed farther off,
+  // and the vehicle makes way for it (into the blind cone too, if that is the way back).
+  LimitResult Limit(const Eigen::Vector3d& velocity_body_mps, Time now, bool floor_allowed) const;
 
   // Returns true when no valid scan (one with a valid beam) has come for hold_after_no_scan_s
   // before now; before any, counted from the first Update (false before it).
@@ -166,6 +164,17 @@ class CollisionGuard {
   double BinCenterRad(int bin) const;
   // Returns the hull's extent from the body centre along bearing angle_rad (box), m.
   double HullExtentM(double angle_rad) const;
+  // Segments the scan's bins into objects (runs on one surface) and updates each bin's
+  // oncoming_mps from its object's nearest distance now and kOncomingBaselineS ago.
+  void UpdateOncoming(Time scan_time);
+  // How long until the hull, flying at velocity (body frame), touches a static point; infinite
+  // when it passes beside it, 0 when the point is inside.
+  double HullReachesS(const Eigen::Vector2d& point, const Eigen::Vector2d& velocity) const;
+  // The hull's (a box, body frame) distance to a point seen along bearing, and the unit normal
+  // from the hull's nearest point to it; inside the hull, minus the depth along the bearing
+  // (extent_m the hull's extent along it) and the bearing as the normal.
+  double HullDistanceM(const Eigen::Vector2d& point, const Eigen::Vector2d& bearing,
+                       double extent_m, Eigen::Vector2d* normal) const;
 
   // Returns the sectors at the last Update, sector 0 the rightmost (clockwise) one.
   const std::vector<SectorState>& sectors() const { return sector_states_; }
@@ -194,17 +203,27 @@ class CollisionGuard {
     Time last_high{};  // last Update at which the instantaneous level reached state.level
   };
   struct Bin {
-    Eigen::Vector2d direction = Eigen::Vector2d::UnitX();
+    Eigen::Vector2d direction = Eigen::Vector2d::UnitX();  // of its centre, from the laser
     bool seen = false;  // some beam of the current geometry falls in it
     int sector = -1;    // the laser sector it lies in, -1 outside the span
     bool has_data = false;
+    // The hull's distance to the bin's nearest echo, and the direction in which moving the hull
+    // closes it (from the hull's nearest point to the echo): beside the hull, a wall's echoes
+    // far along it have the wall's normal, not their bearing, so flying along a corridor does
+    // not count as approaching its walls.
     double clearance_m = std::numeric_limits<double>::infinity();
+    Eigen::Vector2d normal = Eigen::Vector2d::UnitX();
+    Eigen::Vector2d point = Eigen::Vector2d::Zero();  // that echo, body frame
+    // How fast the object seen in it comes at the vehicle beyond the vehicle's own motion,
+    // smoothed over scans (0 for a static one, up to noise).
+    double oncoming_mps = 0;
     Time time{};
   };
   struct Beam {
     int sector = -1;
     int bin = 0;
-    double extent_m = 0;
+    double extent_m = 0;  // the hull's, along the beam
+    Eigen::Vector2d unit = Eigen::Vector2d::UnitX();
   };
 
   std::string RefuseScan(const drivers::RangeScan& scan, const std::string& why);
@@ -230,6 +249,14 @@ class CollisionGuard {
   std::vector<double> sector_min_range_;
   std::vector<double> sector_min_clearance_;
   std::vector<double> bin_min_clearance_;
+  std::vector<Eigen::Vector2d> bin_min_normal_;
+  std::vector<Eigen::Vector2d> bin_min_point_;
+  // The bins' clearances of the last scans (newest last), for the oncoming check.
+  struct BinSnapshot {
+    Time time{};
+    std::vector<double> clearance_m;
+  };
+  std::deque<BinSnapshot> recent_bins_;
 
   bool has_scan_ = false;
   Time last_scan_time_{};

@@ -299,7 +299,11 @@ TEST(CollisionGuardTest, RepulsionPointsAwayFromTheWall) {
   EXPECT_LT(v.x(), -0.2);
   EXPECT_NEAR(v.y(), 0.0, 1e-3);
   const SectorState& s3 = guard.sectors()[3];
-  EXPECT_NEAR(s3.alpha_mps, 0.5 * (1.0 - s3.ttc_s / 3.0), 1e-9);
+  // alpha from the paper's TTC, the filter's (the sector's TTC also counts the wall as an
+  // oncoming object: the vehicle's own velocity is not given, the wall moves).
+  const double filter_ttc_s = RangeTtcFilter::TimeToCollision(s3.clearance_m, s3.v_rho_mps);
+  EXPECT_NEAR(s3.alpha_mps, 0.5 * (1.0 - filter_ttc_s / 3.0), 1e-9);
+  EXPECT_NEAR(s3.ttc_s, filter_ttc_s, 0.02);
   EXPECT_NEAR(s3.ttc_s, 6.0 - 159 * kHokuyoPeriodS - kHullX, 0.02);
 }
 
@@ -334,26 +338,33 @@ CollisionGuard GuardSeeing(const std::vector<Segment>& walls, Time time,
 
 TEST(CollisionGuardTest, AnObstacleComingTowardAHoveringVehicleMakesItBackAway) {
   // A wall (the cart's face) comes at 0.5 m/s from 2 m; the vehicle hovers (own velocity 0).
+  // The same scans, with the vehicle flying at 0.5 m/s at a static wall, are the second guard's.
   CollisionGuard guard{CollisionOptions{}};
+  CollisionGuard flying{CollisionOptions{}};
   const double hull = 0.345;
   Time t{};
   for (int k = 0; k <= 112; ++k) {  // 2.8 s: to 0.6 m of clearance
     t = Seconds(1.0 + 0.025 * k);
-    ASSERT_EQ(guard.AddScan(HokuyoScan(t, Room(hull + 2.0 - 0.5 * 0.025 * k, 8, 8, 8))), "");
+    const drivers::RangeScan scan = HokuyoScan(t, Room(hull + 2.0 - 0.5 * 0.025 * k, 8, 8, 8));
+    ASSERT_EQ(guard.AddScan(scan), "");
+    ASSERT_EQ(flying.AddScan(scan), "");
     FeedFreeVertical(&guard, t);
+    FeedFreeVertical(&flying, t);
     guard.Update(t);
+    flying.Update(t, Eigen::Vector2d(0.5, 0.0));
   }
   ASSERT_NEAR(guard.sectors()[3].v_rho_mps, -0.5, 0.05);
   // Standing still is not allowed: the limit backs off at what the stopping law leaves less the
   // obstacle's own speed, and may do so into the blind cone.
-  const LimitResult r = guard.Limit({0.0, 0.0, 0.0}, t, false, Eigen::Vector2d::Zero());
-  const double expected = ExpectedAllowed(0.6, 0.3) - 0.5;
-  EXPECT_LT(expected, -0.2);
-  EXPECT_NEAR(r.velocity_body_mps.x(), expected, 0.05);
+  const LimitResult r = guard.Limit({0.0, 0.0, 0.0}, t, false);
+  // It is kept d_min plus a second of its speed off (obstacle_headway_s): 0.1 m inside that.
+  const double expected = ExpectedAllowed(0.6 - 0.5 * 1.0, 0.3) - 0.5;
+  EXPECT_NEAR(expected, -0.8, 1e-9);
+  EXPECT_NEAR(r.velocity_body_mps.x(), expected, 0.1);
   EXPECT_TRUE(r.limited);
   // The same closing speed made by the vehicle itself flying at 0.5 m/s: a static wall, no
   // back-off asked beyond the stopping law.
-  const LimitResult own = guard.Limit({0.0, 0.0, 0.0}, t, false, Eigen::Vector2d(0.5, 0.0));
+  const LimitResult own = flying.Limit({0.0, 0.0, 0.0}, t, false);
   EXPECT_NEAR(own.velocity_body_mps.x(), 0.0, 1e-9);
 }
 
@@ -401,11 +412,35 @@ TEST(CollisionGuardTest, LimitHeadOnWallFollowsTheFormula) {
       EXPECT_NEAR(r.velocity_body_mps.y(), 0.0, 2e-3);
       EXPECT_EQ(r.limited, expected < 2.0);
       if (r.limited && clearance >= 0.5) {
-        EXPECT_NEAR(std::abs(guard.BinCenterRad(r.limiting_bin_or_sector)), Rad(1.25), 1e-9);
+        // A bin that sees the wall beside the hull's front face: all have the wall's normal.
+        EXPECT_LE(std::abs(guard.BinCenterRad(r.limiting_bin_or_sector)),
+                  std::atan2(0.28, clearance + kHullX) + Rad(2.5));
         EXPECT_NE(r.reason.find("clearance"), std::string::npos) << r.reason;
       }
     }
   }
+}
+
+TEST(CollisionGuardTest, FlyingAlongACorridorIsNotApproachingItsWalls) {
+  // Walls 0.55 m from the hull on both sides, nothing ahead for 8 m; the vehicle flies along the
+  // corridor at 1 m/s. The TTC sweeps the hull along the velocity: it passes beside the walls'
+  // echoes, no alarm. The limit counts each echo by the hull's distance to it and the normal
+  // there (not the bearing from the centre), so the echoes beside the hull do not hold it back;
+  // the ones just ahead of its corners, linearised, slow it to about 0.65 m/s this near d_min.
+  CollisionGuard guard{CollisionOptions{}};
+  Time t{};
+  for (int k = 0; k <= 40; ++k) {
+    t = Seconds(1.0 + 0.025 * k);
+    ASSERT_EQ(guard.AddScan(HokuyoScan(t, Room(8, 0.55 + 0.28, 8, 0.55 + 0.28))), "");
+    FeedFreeVertical(&guard, t);
+    guard.Update(t, Eigen::Vector2d(1.0, 0.0), Eigen::Vector2d(1.0, 0.0));
+  }
+  for (const SectorState& s : guard.sectors()) EXPECT_EQ(s.level, AlarmLevel::kClear);
+  const LimitResult r = guard.Limit({1.0, 0.0, 0.0}, t, false);
+  EXPECT_GT(r.velocity_body_mps.x(), 0.6) << r.reason;
+  EXPECT_NEAR(r.velocity_body_mps.y(), 0.0, 1e-3);
+  // Slowly it is not held back at all, and nothing backs it off the walls.
+  EXPECT_FALSE(guard.Limit({0.5, 0.0, 0.0}, t, false).limited);
 }
 
 TEST(CollisionGuardTest, LimitLeavesFreeMotionAlone) {
@@ -428,8 +463,9 @@ TEST(CollisionGuardTest, LimitKeepsTheTangentialComponentAlongAnObliqueWall) {
   // Along the wall: untouched.
   const LimitResult along = guard.Limit({0.5 * tangent.x(), 0.5 * tangent.y(), 0.0}, t, false);
   EXPECT_FALSE(along.limited);
-  // Into it as well: the normal part is limited, most of the tangential part kept (the bins that
-  // see the wall obliquely take a little of it: the per-bin model is conservative).
+  // Into it as well: the normal part is limited, most of the tangential part kept (the echoes
+  // off the hull's corner, a little farther, take a quarter of it: every echo is a point the hull
+  // must be able to stop short of, which is conservative along a wall).
   const Eigen::Vector2d command = 0.5 * tangent + 1.5 * n;
   const LimitResult r = guard.Limit({command.x(), command.y(), 0.0}, t, false);
   ASSERT_TRUE(r.limited);
@@ -437,7 +473,7 @@ TEST(CollisionGuardTest, LimitKeepsTheTangentialComponentAlongAnObliqueWall) {
   const double box_distance = 1.5 - (0.345 + 0.28) * std::cos(Rad(45));
   EXPECT_LE(out.dot(n), ExpectedAllowed(box_distance, 0.3) + 0.05);
   EXPECT_GE(out.dot(n), 0.8 * ExpectedAllowed(box_distance, 0.3));
-  EXPECT_GE(out.dot(tangent), 0.8 * 0.5);
+  EXPECT_GE(out.dot(tangent), 0.7 * 0.5);
   EXPECT_LE(out.dot(tangent), 0.5 + 1e-9);
 }
 
@@ -470,7 +506,10 @@ TEST(CollisionGuardTest, LimitBacksOffInsideDMin) {
   CollisionGuard closer = GuardSeeing(Room(8, 0.05 + 0.28, 8, 8), t);
   const LimitResult capped = closer.Limit({0.0, 0.5, 0.0}, t, false);
   EXPECT_NEAR(capped.velocity_body_mps.norm(), 0.3, 1e-9);
-  EXPECT_NEAR(capped.velocity_body_mps.y(), -0.3, 2e-3);
+  // Away from the wall, and back from the echoes off the front corner (those off the rear one
+  // are in the blind cone).
+  EXPECT_LT(capped.velocity_body_mps.y(), -0.2);
+  EXPECT_LE(capped.velocity_body_mps.x(), 0.0);
   // From the front wall the retreat is backward, into the blind cone: only when allowed there.
   CollisionOptions blind_ok;
   blind_ok.blind_max_speed_mps = 0.3;

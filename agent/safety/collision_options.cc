@@ -61,6 +61,7 @@ std::string ValidateCollisionOptions(const CollisionOptions& o) {
            CheckNonNegative("response_time_s", o.response_time_s),
            CheckNonNegative("retreat_gain_per_s", o.retreat_gain_per_s),
            CheckNonNegative("max_retreat_mps", o.max_retreat_mps),
+           CheckNonNegative("obstacle_headway_s", o.obstacle_headway_s),
            CheckRange("limiter_bin_deg", o.limiter_bin_deg, 0.25, 45.0),
            CheckNonNegative("blind_max_speed_mps", o.blind_max_speed_mps),
            CheckNonNegative("isolated_return_tolerance_m", o.isolated_return_tolerance_m),

@@ -51,6 +51,9 @@ struct CollisionOptions {
   double retreat_gain_per_s = 1.0;  // inside d_min: back off at gain * (d_min - clearance) ...
   double max_retreat_mps = 0.3;     // ... up to this
   double limiter_bin_deg = 2.5;     // must divide 360
+  // An obstacle coming at the vehicle at w is kept d_min + w * obstacle_headway_s off (a time gap,
+  // as adaptive cruise control keeps): the vehicle needs that long to match its speed.
+  double obstacle_headway_s = 1.0;
   // Speed allowed into the laser's blind cone behind; 0 = blocked, which also stops a retreat from
   // the front wall (it would be backward): set it to max_retreat_mps to let the vehicle back off.
   double blind_max_speed_mps = 0.0;

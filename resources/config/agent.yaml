@@ -37,6 +37,7 @@ collision:
   hull_margin_m: 0.08            # around the hull: it tilts to brake, and overshoots its stop
   braking_decel_mps2: 1.5
   response_time_s: 0.3
+  obstacle_headway_s: 1.0        # an oncoming obstacle is kept this much of its speed farther off
   blind_max_speed_mps: 0.3       # slow backing (hold corrections); a retreat from an obstacle may go faster
 failsafe:
   link_hold_after_s: 0.75
