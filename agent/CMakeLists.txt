@@ -18,6 +18,7 @@ target_link_libraries(kestrel_agent_sim PUBLIC kestrel_sim_world kestrel_sim_veh
 
 include(control/control.cmake)
 include(safety/safety.cmake)
+include(camera/camera.cmake)
 
 add_library(kestrel_agent_link link/operator_link.cc)
 target_include_directories(kestrel_agent_link PUBLIC ${PROJECT_SOURCE_DIR})
