@@ -29,12 +29,15 @@ enum class Delivery : uint8_t { kPlain, kRequest, kResponse };
   X(LaserScan, 4, kBulk, kPlain)               \
   X(LocalizationStatus, 5, kTelemetry, kPlain) \
   X(CollisionStatus, 6, kTelemetry, kPlain)    \
+  X(VideoFrame, 7, kBulk, kPlain)              \
+  X(CameraStatus, 8, kTelemetry, kPlain)       \
   X(Command, 16, kControl, kRequest)           \
   X(CommandAck, 17, kControl, kResponse)       \
   X(Event, 18, kControl, kRequest)             \
   X(ParamGet, 19, kControl, kRequest)          \
   X(ParamList, 20, kControl, kResponse)        \
-  X(ParamSet, 21, kControl, kRequest)
+  X(ParamSet, 21, kControl, kRequest)          \
+  X(CameraCommand, 22, kControl, kRequest)
 
 enum class MessageId : uint16_t {
 #define KESTREL_ID(name, id, channel, delivery) k##name = id,

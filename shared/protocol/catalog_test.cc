@@ -159,6 +159,65 @@ void Compare(const ParamSet& a, const ParamSet& b, FieldDiff& d) {
   d("value", a.value, b.value);
 }
 
+void Compare(const VideoFrame& a, const VideoFrame& b, FieldDiff& d) {
+  d("frame_id", a.frame_id, b.frame_id);
+  d("capture_time_us", a.capture_time_us, b.capture_time_us);
+  d("mode", a.mode, b.mode);
+  d("encoding", a.encoding, b.encoding);
+  d("width_px", a.width_px, b.width_px);
+  d("height_px", a.height_px, b.height_px);
+  d("channels", a.channels, b.channels);
+  d("pose_valid", a.pose_valid, b.pose_valid);
+  d("camera_position_m", a.camera_position_m, b.camera_position_m);
+  d("camera_orientation_wxyz", a.camera_orientation_wxyz, b.camera_orientation_wxyz);
+  d("aoi_px", a.aoi_px, b.aoi_px);
+  d("binning", a.binning, b.binning);
+  d("exposure_us", a.exposure_us, b.exposure_us);
+  d("gain_db", a.gain_db, b.gain_db);
+  d("stabilization_shift_px", a.stabilization_shift_px, b.stabilization_shift_px);
+  d("stabilization_score", a.stabilization_score, b.stabilization_score);
+  d("stabilization_reset", a.stabilization_reset, b.stabilization_reset);
+  d("object_id", a.object_id, b.object_id);
+  d("data", a.data, b.data);
+}
+void Compare(const CameraStatus& a, const CameraStatus& b, FieldDiff& d) {
+  d("time_us", a.time_us, b.time_us);
+  d("connected", a.connected, b.connected);
+  d("adaptive", a.adaptive, b.adaptive);
+  d("overviews_per_detail", a.overviews_per_detail, b.overviews_per_detail);
+  d("interleave_limit", a.interleave_limit, b.interleave_limit);
+  d("overview_fps", a.overview_fps, b.overview_fps);
+  d("detail_fps", a.detail_fps, b.detail_fps);
+  d("switch_to_detail_s", a.switch_to_detail_s, b.switch_to_detail_s);
+  d("switch_to_overview_s", a.switch_to_overview_s, b.switch_to_overview_s);
+  d("required_detail_hz", a.required_detail_hz, b.required_detail_hz);
+  d("link_budget_bps", a.link_budget_bps, b.link_budget_bps);
+  d("sent_bps", a.sent_bps, b.sent_bps);
+  d("frames_sent", a.frames_sent, b.frames_sent);
+  d("frames_dropped", a.frames_dropped, b.frames_dropped);
+  d("aoi_state", a.aoi_state, b.aoi_state);
+  d("object_id", a.object_id, b.object_id);
+  d("aoi_px", a.aoi_px, b.aoi_px);
+  d("object_distance_m", a.object_distance_m, b.object_distance_m);
+  d("object_size_m", a.object_size_m, b.object_size_m);
+  d("recording", a.recording, b.recording);
+  d("frames_recorded", a.frames_recorded, b.frames_recorded);
+  d("record_errors", a.record_errors, b.record_errors);
+  d("last_error", a.last_error, b.last_error);
+}
+void Compare(const CameraCommand& a, const CameraCommand& b, FieldDiff& d) {
+  d("command_id", a.command_id, b.command_id);
+  d("type", a.type, b.type);
+  d("rect_px", a.rect_px, b.rect_px);
+  d("size_px", a.size_px, b.size_px);
+  d("mode", a.mode, b.mode);
+  d("exposure_us", a.exposure_us, b.exposure_us);
+  d("gain_db", a.gain_db, b.gain_db);
+  d("overviews_per_detail", a.overviews_per_detail, b.overviews_per_detail);
+  d("detail_hz", a.detail_hz, b.detail_hz);
+  d("link_budget_bps", a.link_budget_bps, b.link_budget_bps);
+}
+
 // Compares two messages of the same type field by field; a type mismatch is one difference.
 FieldDiff Diff(const Message& a, const Message& b) {
   FieldDiff d;
@@ -470,7 +529,7 @@ TEST(CatalogDecodeTest, CommandType99IsBadValue) {
 
 TEST(CatalogDecodeTest, UnknownIdIsReported) {
   for (uint16_t id :
-       {uint16_t{0}, uint16_t{7}, uint16_t{15}, uint16_t{22}, kFragmentId, uint16_t{0xFFFF}}) {
+       {uint16_t{0}, uint16_t{9}, uint16_t{15}, uint16_t{23}, kFragmentId, uint16_t{0xFFFF}}) {
     Bytes bytes = {static_cast<uint8_t>(id & 0xFF), static_cast<uint8_t>(id >> 8), 1, 2, 3};
     const DecodeResult r = Decode(bytes);
     EXPECT_TRUE(r.unknown_id) << id;
@@ -495,12 +554,15 @@ TEST(CatalogTest, TableMatchesTheDocumentedCatalog) {
       {4, Channel::kBulk, Delivery::kPlain, "LaserScan"},
       {5, Channel::kTelemetry, Delivery::kPlain, "LocalizationStatus"},
       {6, Channel::kTelemetry, Delivery::kPlain, "CollisionStatus"},
+      {7, Channel::kBulk, Delivery::kPlain, "VideoFrame"},
+      {8, Channel::kTelemetry, Delivery::kPlain, "CameraStatus"},
       {16, Channel::kControl, Delivery::kRequest, "Command"},
       {17, Channel::kControl, Delivery::kResponse, "CommandAck"},
       {18, Channel::kControl, Delivery::kRequest, "Event"},
       {19, Channel::kControl, Delivery::kRequest, "ParamGet"},
       {20, Channel::kControl, Delivery::kResponse, "ParamList"},
       {21, Channel::kControl, Delivery::kRequest, "ParamSet"},
+      {22, Channel::kControl, Delivery::kRequest, "CameraCommand"},
   };
   for (const Row& row : rows) {
     const MessageInfo* info = FindMessageInfo(row.id);

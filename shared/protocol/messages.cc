@@ -100,6 +100,50 @@ const char* ToString(AlarmLevel l) {
   return "unknown";
 }
 
+const char* ToString(VideoMode m) {
+  switch (m) {
+    case VideoMode::kOverview:
+      return "overview";
+    case VideoMode::kDetail:
+      return "detail";
+  }
+  return "unknown";
+}
+
+const char* ToString(AoiState a) {
+  switch (a) {
+    case AoiState::kNone:
+      return "none";
+    case AoiState::kTracking:
+      return "tracking";
+    case AoiState::kOutOfView:
+      return "out of view";
+  }
+  return "unknown";
+}
+
+const char* ToString(CameraCommandType t) {
+  switch (t) {
+    case CameraCommandType::kSelectAoi:
+      return "select AOI";
+    case CameraCommandType::kClearAoi:
+      return "clear AOI";
+    case CameraCommandType::kSetAoiSize:
+      return "set AOI size";
+    case CameraCommandType::kSetExposure:
+      return "set exposure";
+    case CameraCommandType::kSetInterleave:
+      return "set interleave";
+    case CameraCommandType::kStartRecording:
+      return "start recording";
+    case CameraCommandType::kStopRecording:
+      return "stop recording";
+    case CameraCommandType::kCaptureStill:
+      return "capture still";
+  }
+  return "unknown";
+}
+
 const char* ToString(AckResult r) {
   switch (r) {
     case AckResult::kAccepted:

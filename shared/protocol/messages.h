@@ -233,6 +233,165 @@ struct CollisionStatus {
   }
 };
 
+// The camera's two modes (single-camera-interleaved-inspection.md): the binned gray overview and
+// the full-resolution colour detail of the area of interest.
+enum class VideoMode : uint8_t { kOverview = 0, kDetail = 1 };
+inline bool IsValid(VideoMode m) { return static_cast<uint8_t>(m) <= 1; }
+const char* ToString(VideoMode m);
+
+// JPEG for the live streams; PNG (lossless) for a still the operator asks to see as recorded.
+enum class VideoEncoding : uint8_t { kJpeg = 0, kPng = 1 };
+inline bool IsValid(VideoEncoding e) { return static_cast<uint8_t>(e) <= 1; }
+
+// One camera frame, encoded, with what it shows and where it was taken from. BULK: fragmented,
+// dropped when late (a newer frame of the same mode overtakes it).
+struct VideoFrame {
+  uint64_t frame_id = 0;
+  uint64_t capture_time_us = 0;  // exposure start, vehicle time
+  VideoMode mode = VideoMode::kOverview;
+  VideoEncoding encoding = VideoEncoding::kJpeg;
+  uint16_t width_px = 0;  // of the encoded image
+  uint16_t height_px = 0;
+  uint8_t channels = 1;  // 1 gray, 3 RGB
+  uint8_t pose_valid = 0;
+  float camera_position_m[3] = {0, 0, 0};  // world_T_camera: camera centre, world
+  float camera_orientation_wxyz[4] = {1, 0, 0,
+                                      0};  // and rotation (camera x right, y down, z ahead)
+  uint16_t aoi_px[4] = {0, 0, 0, 0};       // readout on the sensor: offset x, y, width, height
+  uint8_t binning[2] = {1, 1};             // horizontal, vertical
+  float exposure_us = 0;
+  float gain_db = 0;
+  float stabilization_shift_px[2] = {0, 0};  // detail: the shift applied (x right, y down)
+  float stabilization_score = 0;             // the NCC score of the match, 0 when none
+  uint8_t stabilization_reset = 0;           // 1: restarted from this frame as it is
+  uint32_t object_id = 0;                    // the selected object it shows, 0 none
+  std::vector<uint8_t> data;                 // the encoded image
+
+  template <class S, class F>
+  static void Fields(S& s, F& f) {
+    f(s.frame_id);
+    f(s.capture_time_us);
+    f(s.mode);
+    f(s.encoding);
+    f(s.width_px);
+    f(s.height_px);
+    f(s.channels);
+    f(s.pose_valid);
+    f(s.camera_position_m);
+    f(s.camera_orientation_wxyz);
+    f(s.aoi_px);
+    f(s.binning);
+    f(s.exposure_us);
+    f(s.gain_db);
+    f(s.stabilization_shift_px);
+    f(s.stabilization_score);
+    f(s.stabilization_reset);
+    f(s.object_id);
+    f(s.data);
+  }
+};
+
+enum class AoiState : uint8_t { kNone = 0, kTracking = 1, kOutOfView = 2 };
+inline bool IsValid(AoiState a) { return static_cast<uint8_t>(a) <= 2; }
+const char* ToString(AoiState a);
+
+// The camera pipeline's state, at the telemetry rate: interleaving, switch times, streaming,
+// the area of interest, recording.
+struct CameraStatus {
+  uint64_t time_us = 0;
+  uint8_t connected = 0;             // the camera answers
+  uint8_t adaptive = 1;              // 1: the agent chooses the overviews per detail
+  uint8_t overviews_per_detail = 0;  // N in use
+  std::string interleave_limit;      // what bounds N: "detail rate", "link budget", "fixed", ...
+  float overview_fps = 0;            // achieved, over the last seconds
+  float detail_fps = 0;
+  float switch_to_detail_s[3] = {0, 0, 0};  // settings change to first valid frame: last, mean, max
+  float switch_to_overview_s[3] = {0, 0, 0};
+  float required_detail_hz = 0;
+  float link_budget_bps = 0;
+  float sent_bps = 0;  // frames sent, over the last seconds
+  uint32_t frames_sent = 0;
+  uint32_t frames_dropped = 0;  // late, overtaken or over the budget
+  AoiState aoi_state = AoiState::kNone;
+  uint32_t object_id = 0;
+  uint16_t aoi_px[4] = {0, 0, 0, 0};  // the detail readout: offset x, y, width, height
+  float object_distance_m = 0;
+  float object_size_m[2] = {0, 0};  // width, height
+  uint8_t recording = 0;
+  uint32_t frames_recorded = 0;
+  uint32_t record_errors = 0;
+  std::string last_error;  // the camera's or the recorder's, "" when none
+
+  template <class S, class F>
+  static void Fields(S& s, F& f) {
+    f(s.time_us);
+    f(s.connected);
+    f(s.adaptive);
+    f(s.overviews_per_detail);
+    f(s.interleave_limit);
+    f(s.overview_fps);
+    f(s.detail_fps);
+    f(s.switch_to_detail_s);
+    f(s.switch_to_overview_s);
+    f(s.required_detail_hz);
+    f(s.link_budget_bps);
+    f(s.sent_bps);
+    f(s.frames_sent);
+    f(s.frames_dropped);
+    f(s.aoi_state);
+    f(s.object_id);
+    f(s.aoi_px);
+    f(s.object_distance_m);
+    f(s.object_size_m);
+    f(s.recording);
+    f(s.frames_recorded);
+    f(s.record_errors);
+    f(s.last_error);
+  }
+};
+
+enum class CameraCommandType : uint8_t {
+  kSelectAoi = 0,       // the object inside rect_px (overview pixels) becomes the detail's target
+  kClearAoi = 1,        // overview only
+  kSetAoiSize = 2,      // the detail's size on the sensor, size_px ("zoom")
+  kSetExposure = 3,     // exposure_us and gain_db of mode
+  kSetInterleave = 4,   // overviews_per_detail (0: adaptive), detail_hz, link_budget_bps
+  kStartRecording = 5,  // record every detail frame onboard, losslessly
+  kStopRecording = 6,
+  kCaptureStill = 7,  // the next detail frame, recorded and marked as a still
+};
+inline bool IsValid(CameraCommandType t) { return static_cast<uint8_t>(t) <= 7; }
+const char* ToString(CameraCommandType t);
+
+// An operator's camera request; answered by a CommandAck (refused with the reason, e.g. "no map
+// points inside the rectangle").
+struct CameraCommand {
+  uint32_t command_id = 0;
+  CameraCommandType type = CameraCommandType::kClearAoi;
+  float rect_px[4] = {0, 0, 0, 0};      // kSelectAoi: x0, y0, x1, y1 in overview pixels
+  uint16_t size_px[2] = {0, 0};         // kSetAoiSize: width, height in sensor pixels
+  VideoMode mode = VideoMode::kDetail;  // kSetExposure
+  float exposure_us = 0;
+  float gain_db = 0;
+  uint8_t overviews_per_detail = 0;  // kSetInterleave: 1..16, 0 adaptive
+  float detail_hz = 0;
+  float link_budget_bps = 0;
+
+  template <class S, class F>
+  static void Fields(S& s, F& f) {
+    f(s.command_id);
+    f(s.type);
+    f(s.rect_px);
+    f(s.size_px);
+    f(s.mode);
+    f(s.exposure_us);
+    f(s.gain_db);
+    f(s.overviews_per_detail);
+    f(s.detail_hz);
+    f(s.link_budget_bps);
+  }
+};
+
 enum class CommandType : uint8_t {
   kVelocity = 0,  // body-frame velocity setpoint; expires after the deadman time
   kHold = 1,

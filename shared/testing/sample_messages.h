@@ -189,12 +189,108 @@ inline protocol::ParamSet SampleParamSet() {
   return m;
 }
 
+inline protocol::VideoFrame SampleVideoFrame() {
+  protocol::VideoFrame m;
+  m.frame_id = 90001;
+  m.capture_time_us = 77777777ull;
+  m.mode = protocol::VideoMode::kDetail;
+  m.encoding = protocol::VideoEncoding::kPng;
+  m.width_px = 520;
+  m.height_px = 400;
+  m.channels = 3;
+  m.pose_valid = 1;
+  for (int i = 0; i < 3; ++i) m.camera_position_m[i] = 1.5f + static_cast<float>(i);
+  m.camera_orientation_wxyz[0] = 0.5f;
+  m.camera_orientation_wxyz[1] = -0.5f;
+  m.camera_orientation_wxyz[2] = 0.5f;
+  m.camera_orientation_wxyz[3] = -0.5f;
+  m.aoi_px[0] = 1620;
+  m.aoi_px[1] = 1134;
+  m.aoi_px[2] = 600;
+  m.aoi_px[3] = 480;
+  m.binning[0] = 2;
+  m.binning[1] = 4;
+  m.exposure_us = 20000;
+  m.gain_db = 3.5f;
+  m.stabilization_shift_px[0] = -2.25f;
+  m.stabilization_shift_px[1] = 1.5f;
+  m.stabilization_score = 0.97f;
+  m.stabilization_reset = 1;
+  m.object_id = 3;
+  m.data = {0xFF, 0xD8, 0xFF, 0xE0, 0x00, 0x10, 0xFF, 0xD9};
+  return m;
+}
+
+inline protocol::CameraStatus SampleCameraStatus() {
+  protocol::CameraStatus m;
+  m.time_us = 66666666ull;
+  m.connected = 1;
+  m.adaptive = 0;
+  m.overviews_per_detail = 7;
+  m.interleave_limit = "link budget";
+  m.overview_fps = 6.5f;
+  m.detail_fps = 1.25f;
+  for (int i = 0; i < 3; ++i) {
+    m.switch_to_detail_s[i] = 0.17f + 0.01f * static_cast<float>(i);
+    m.switch_to_overview_s[i] = 0.19f + 0.01f * static_cast<float>(i);
+  }
+  m.required_detail_hz = 1.0f;
+  m.link_budget_bps = 20e6f;
+  m.sent_bps = 12.5e6f;
+  m.frames_sent = 1234;
+  m.frames_dropped = 5;
+  m.aoi_state = protocol::AoiState::kOutOfView;
+  m.object_id = 2;
+  m.aoi_px[0] = 100;
+  m.aoi_px[1] = 200;
+  m.aoi_px[2] = 600;
+  m.aoi_px[3] = 480;
+  m.object_distance_m = 1.5f;
+  m.object_size_m[0] = 0.25f;
+  m.object_size_m[1] = 0.5f;
+  m.recording = 1;
+  m.frames_recorded = 321;
+  m.record_errors = 1;
+  m.last_error = "archive: disk full";
+  return m;
+}
+
+inline protocol::CameraCommand SampleCameraCommand() {
+  protocol::CameraCommand m;
+  m.command_id = 4242;
+  m.type = protocol::CameraCommandType::kSetInterleave;
+  m.rect_px[0] = 10.5f;
+  m.rect_px[1] = 20.25f;
+  m.rect_px[2] = 110.5f;
+  m.rect_px[3] = 90.75f;
+  m.size_px[0] = 800;
+  m.size_px[1] = 600;
+  m.mode = protocol::VideoMode::kOverview;
+  m.exposure_us = 15000;
+  m.gain_db = 2.5f;
+  m.overviews_per_detail = 6;
+  m.detail_hz = 1.5f;
+  m.link_budget_bps = 10e6f;
+  return m;
+}
+
 // One sample of every message in the catalog, in catalog order.
 inline std::vector<protocol::Message> SampleMessages() {
-  return {SampleHeartbeat(),  SampleLinkStats(),          SampleTelemetry(),
-          SampleLaserScan(5), SampleLocalizationStatus(), SampleCollisionStatus(),
-          SampleCommand(),    SampleCommandAck(),         SampleEvent(),
-          SampleParamGet(),   SampleParamList(),          SampleParamSet()};
+  return {SampleHeartbeat(),
+          SampleLinkStats(),
+          SampleTelemetry(),
+          SampleLaserScan(5),
+          SampleLocalizationStatus(),
+          SampleCollisionStatus(),
+          SampleVideoFrame(),
+          SampleCameraStatus(),
+          SampleCommand(),
+          SampleCommandAck(),
+          SampleEvent(),
+          SampleParamGet(),
+          SampleParamList(),
+          SampleParamSet(),
+          SampleCameraCommand()};
 }
 
 }  // namespace kestrel::testing
