@@ -96,6 +96,9 @@ void OperatorLink::Update(Time now, OperatorHandler& handler) {
         SendEvent(protocol::Severity::kInfo,
                   "parameter " + set->name + " set to " + std::to_string(set->value), now);
       }
+    } else if (const auto* cam = std::get_if<protocol::CameraCommand>(&r.message)) {
+      endpoint_.Respond(r.from, cam->command_id, MakeAck(handler.ExecuteCameraCommand(*cam, now)),
+                        now);
     } else if (const auto* e = std::get_if<protocol::Event>(&r.message)) {
       endpoint_.Respond(r.from, e->command_id, MakeAck("the agent does not take events"), now);
     }

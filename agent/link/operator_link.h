@@ -26,6 +26,12 @@ class OperatorHandler {
   virtual void OnControllerLost(Time now) = 0;
   // An OCU took (or took again) the control lease: the operator is in charge from now on.
   virtual void OnControlTaken(Time now) { (void)now; }
+  // Executes a camera request from any OCU (the inspector need not hold the control lease: the
+  // camera does not move the vehicle); returns an empty string or why it was refused.
+  virtual std::string ExecuteCameraCommand(const protocol::CameraCommand& command, Time now) {
+    (void)now;
+    return std::string(protocol::ToString(command.type)) + " refused: no camera on this agent";
+  }
 };
 
 // A link-level happening, kept for the run report.

@@ -26,6 +26,12 @@ class RecordingHandler : public OperatorHandler {
   }
   std::vector<protocol::ParamInfo> DescribeParams(const std::string&) override { return {}; }
   void OnControllerLost(Time) override { ++lost; }
+  std::string ExecuteCameraCommand(const protocol::CameraCommand& c, Time) override {
+    camera.push_back(c.type);
+    return c.type == protocol::CameraCommandType::kSelectAoi ? "no map points inside the rectangle"
+                                                             : "";
+  }
+  std::vector<protocol::CameraCommandType> camera;
   std::vector<CommandType> executed;
   std::vector<std::string> set;
   int lost = 0;
@@ -40,7 +46,8 @@ class OperatorLinkTest : public ::testing::Test {
   };
   OperatorLinkTest() {
     key_.fill(7);
-    agent_ = std::make_unique<OperatorLink>(protocol::EndpointOptions{}, key_, Sender(kAgent), [](const std::string&) {});
+    agent_ = std::make_unique<OperatorLink>(protocol::EndpointOptions{}, key_, Sender(kAgent),
+                                            [](const std::string&) {});
     for (int i = 0; i < 2; ++i) {
       protocol::EndpointOptions o;
       o.direction = protocol::Direction::kOcuToAgent;
@@ -49,7 +56,9 @@ class OperatorLinkTest : public ::testing::Test {
     }
   }
   LinkEndpoint::SendFn Sender(PeerAddress from) {
-    return [this, from](const PeerAddress& to, const std::vector<uint8_t>& d) { wire_.push_back({from, to, d}); };
+    return [this, from](const PeerAddress& to, const std::vector<uint8_t>& d) {
+      wire_.push_back({from, to, d});
+    };
   }
   // Advances time by dt_s in 10 ms steps, delivering datagrams except to or from cut OCUs.
   void Run(double dt_s) {
@@ -58,7 +67,9 @@ class OperatorLinkTest : public ::testing::Test {
       while (!wire_.empty()) {
         Datagram d = std::move(wire_.front());
         wire_.pop_front();
-        const bool cut = (d.from == kOcu[0] || d.to == kOcu[0]) ? cut_[0] : (d.from == kOcu[1] || d.to == kOcu[1]) && cut_[1];
+        const bool cut = (d.from == kOcu[0] || d.to == kOcu[0])
+                             ? cut_[0]
+                             : (d.from == kOcu[1] || d.to == kOcu[1]) && cut_[1];
         if (cut) continue;
         if (d.to == kAgent) {
           agent_->OnDatagram(d.from, d.bytes.data(), d.bytes.size(), now_);
@@ -85,9 +96,10 @@ class OperatorLinkTest : public ::testing::Test {
     Command c;
     c.type = type;
     std::optional<CommandAck> ack;
-    ocu_[i]->SendRequest(kAgent, c, now_, [&](protocol::RequestOutcome, const protocol::Message* m) {
-      if (m) ack = std::get<CommandAck>(*m);
-    });
+    ocu_[i]->SendRequest(kAgent, c, now_,
+                         [&](protocol::RequestOutcome, const protocol::Message* m) {
+                           if (m) ack = std::get<CommandAck>(*m);
+                         });
     Run(0.1);
     EXPECT_TRUE(ack.has_value());
     return ack.value_or(CommandAck{0, AckResult::kFailed, "no answer"});
@@ -125,7 +137,8 @@ TEST_F(OperatorLinkTest, ASecondOcuCanWatchButNotTakeAHeldLease) {
   ASSERT_EQ(Send(0, CommandType::kTakeControl).result, AckResult::kAccepted);
   const CommandAck refused = Send(1, CommandType::kTakeControl);
   EXPECT_EQ(refused.result, AckResult::kRefused);
-  EXPECT_NE(refused.reason.find("control is held by 127.0.0.1:50001"), std::string::npos) << refused.reason;
+  EXPECT_NE(refused.reason.find("control is held by 127.0.0.1:50001"), std::string::npos)
+      << refused.reason;
   EXPECT_EQ(Send(1, CommandType::kLand).result, AckResult::kRefused);
   EXPECT_TRUE(handler_.executed.empty());
   // The watcher still gets the events.
@@ -172,12 +185,14 @@ TEST_F(OperatorLinkTest, AnOlderMotionCommandArrivingLateIsRefused) {
   Command hold;
   hold.type = CommandType::kHold;
   const size_t queued = wire_.size();
-  ocu_[0]->SendRequest(kAgent, velocity, now_, [&](protocol::RequestOutcome, const protocol::Message* m) {
-    if (m) velocity_ack = std::get<CommandAck>(*m);
-  });
-  ocu_[0]->SendRequest(kAgent, hold, now_, [&](protocol::RequestOutcome, const protocol::Message* m) {
-    if (m) hold_ack = std::get<CommandAck>(*m);
-  });
+  ocu_[0]->SendRequest(kAgent, velocity, now_,
+                       [&](protocol::RequestOutcome, const protocol::Message* m) {
+                         if (m) velocity_ack = std::get<CommandAck>(*m);
+                       });
+  ocu_[0]->SendRequest(kAgent, hold, now_,
+                       [&](protocol::RequestOutcome, const protocol::Message* m) {
+                         if (m) hold_ack = std::get<CommandAck>(*m);
+                       });
   ASSERT_EQ(wire_.size(), queued + 2);
   std::swap(wire_[queued], wire_[queued + 1]);  // the network reorders them: hold first
   Run(0.1);
@@ -194,13 +209,39 @@ TEST_F(OperatorLinkTest, ParameterChangesNeedTheLease) {
   set.name = "control.max_speed_mps";
   set.value = 0.5;
   std::optional<CommandAck> ack;
-  ocu_[1]->SendRequest(kAgent, set, now_, [&](protocol::RequestOutcome, const protocol::Message* m) {
-    if (m) ack = std::get<CommandAck>(*m);
-  });
+  ocu_[1]->SendRequest(kAgent, set, now_,
+                       [&](protocol::RequestOutcome, const protocol::Message* m) {
+                         if (m) ack = std::get<CommandAck>(*m);
+                       });
   Run(0.1);
   ASSERT_TRUE(ack);
   EXPECT_EQ(ack->result, AckResult::kRefused);
   EXPECT_TRUE(handler_.set.empty());
+}
+
+// The inspector's OCU selects the AOI and records without the control lease (the camera does not
+// move the vehicle); the handler's refusal reaches it as the ack's reason.
+TEST_F(OperatorLinkTest, CameraRequestsNeedNoLeaseAndCarryTheRefusal) {
+  Run(0.3);
+  ASSERT_EQ(Send(0, CommandType::kTakeControl).result, AckResult::kAccepted);
+  auto send = [&](protocol::CameraCommandType type) {
+    protocol::CameraCommand c;
+    c.type = type;
+    std::optional<CommandAck> ack;
+    ocu_[1]->SendRequest(kAgent, c, now_,
+                         [&](protocol::RequestOutcome, const protocol::Message* m) {
+                           if (m) ack = std::get<CommandAck>(*m);
+                         });
+    Run(0.1);
+    return ack.value_or(CommandAck{0, AckResult::kFailed, "no answer"});
+  };
+  EXPECT_EQ(send(protocol::CameraCommandType::kStartRecording).result, AckResult::kAccepted);
+  const CommandAck refused = send(protocol::CameraCommandType::kSelectAoi);
+  EXPECT_EQ(refused.result, AckResult::kRefused);
+  EXPECT_EQ(refused.reason, "no map points inside the rectangle");
+  EXPECT_EQ(handler_.camera,
+            (std::vector<protocol::CameraCommandType>{protocol::CameraCommandType::kStartRecording,
+                                                      protocol::CameraCommandType::kSelectAoi}));
 }
 
 }  // namespace

@@ -74,6 +74,18 @@ PollChanges VehicleLink::Poll(Time now) {
     } else if (auto* k = std::get_if<protocol::CollisionStatus>(&r.message)) {
       collision_ = std::move(*k);
       changes.collision = true;
+    } else if (auto* v = std::get_if<protocol::VideoFrame>(&r.message)) {
+      // Bulk overtaking drops late frames in the link already; a reordered older one is ignored.
+      const bool detail = v->mode == protocol::VideoMode::kDetail;
+      std::optional<protocol::VideoFrame>& slot = detail ? detail_ : overview_;
+      if (!slot || v->frame_id > slot->frame_id) {
+        slot = std::move(*v);
+        ++(detail ? details_received_ : overviews_received_);
+        (detail ? changes.detail : changes.overview) = true;
+      }
+    } else if (auto* cs = std::get_if<protocol::CameraStatus>(&r.message)) {
+      camera_ = std::move(*cs);
+      changes.camera = true;
     } else if (auto* e = std::get_if<protocol::Event>(&r.message)) {
       protocol::CommandAck ack;
       ack.result = protocol::AckResult::kAccepted;
@@ -149,6 +161,21 @@ void VehicleLink::RequestParams(Time now) {
           log_("parameter list refused: " + ack->reason);
         }
       });
+}
+
+void VehicleLink::SendCameraCommand(protocol::CameraCommand command, Time now, AckFn done) {
+  endpoint_.SendRequest(options_.agent, command, now, ToResponseFn(std::move(done)));
+}
+
+void VehicleLink::SelectAoi(float x0_px, float y0_px, float x1_px, float y1_px, Time now,
+                            AckFn done) {
+  protocol::CameraCommand c;
+  c.type = protocol::CameraCommandType::kSelectAoi;
+  c.rect_px[0] = x0_px;
+  c.rect_px[1] = y0_px;
+  c.rect_px[2] = x1_px;
+  c.rect_px[3] = y1_px;
+  SendCameraCommand(c, now, std::move(done));
 }
 
 void VehicleLink::SetParam(const std::string& name, double value, Time now, AckFn done) {

@@ -32,6 +32,9 @@ struct PollChanges {
   bool collision = false;
   bool events = false;
   bool params = false;
+  bool overview = false;  // a new overview frame
+  bool detail = false;    // a new detail frame
+  bool camera = false;    // a new CameraStatus
 };
 
 // Sum of a per-channel rate (bytes/s), for displays that show one figure.
@@ -75,6 +78,12 @@ class VehicleLink {
   void RequestParams(Time now);
   // Sets one parameter; done tells whether the agent accepted it (and why not).
   void SetParam(const std::string& name, double value, Time now, AckFn done = nullptr);
+  // Sends a camera request (select or clear the AOI, its size, exposure, interleave, recording, a
+  // still); done tells whether the agent accepted it and why not (e.g. no map points there).
+  void SendCameraCommand(protocol::CameraCommand command, Time now, AckFn done = nullptr);
+  // Asks the agent to take the object inside the overview-pixel rectangle as the detail's target.
+  void SelectAoi(float x0_px, float y0_px, float x1_px, float y1_px, Time now,
+                 AckFn done = nullptr);
 
   const std::optional<protocol::Telemetry>& telemetry() const { return telemetry_; }
   const std::optional<protocol::LaserScan>& scan() const { return scan_; }
@@ -82,6 +91,12 @@ class VehicleLink {
   // The agent's collision guard: sectors, time to collision, alarm levels.
   const std::optional<protocol::CollisionStatus>& collision() const { return collision_; }
   const std::deque<protocol::Event>& events() const { return events_; }
+  // The latest frame of each camera mode, and the camera pipeline's state.
+  const std::optional<protocol::VideoFrame>& overview() const { return overview_; }
+  const std::optional<protocol::VideoFrame>& detail() const { return detail_; }
+  const std::optional<protocol::CameraStatus>& camera() const { return camera_; }
+  uint64_t overviews_received() const { return overviews_received_; }
+  uint64_t details_received() const { return details_received_; }
   const std::map<std::string, protocol::ParamInfo>& params() const { return params_; }
   // The link to the agent as this OCU sees it.
   const protocol::PeerStatus& status() const;
@@ -107,6 +122,11 @@ class VehicleLink {
   std::optional<protocol::LocalizationStatus> localization_;
   std::optional<protocol::CollisionStatus> collision_;
   std::deque<protocol::Event> events_;
+  std::optional<protocol::VideoFrame> overview_;
+  std::optional<protocol::VideoFrame> detail_;
+  std::optional<protocol::CameraStatus> camera_;
+  uint64_t overviews_received_ = 0;
+  uint64_t details_received_ = 0;
   std::map<std::string, protocol::ParamInfo> params_;
   bool params_changed_ = false;
   uint64_t scans_received_ = 0;
