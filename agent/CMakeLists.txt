@@ -24,11 +24,11 @@ add_library(kestrel_agent_link link/operator_link.cc)
 target_include_directories(kestrel_agent_link PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(kestrel_agent_link PUBLIC kestrel_protocol)
 
-add_library(kestrel_agent_core app/agent.cc app/agent_safety.cc app/estimate_log.cc app/executors.cc app/loop_counters.cc app/mission_executor.cc
+add_library(kestrel_agent_core app/agent.cc app/agent_camera.cc app/agent_safety.cc app/estimate_log.cc app/executors.cc app/loop_counters.cc app/mission_executor.cc
             app/parameters.cc app/run_report.cc)
 target_include_directories(kestrel_agent_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(kestrel_agent_core PUBLIC KESTREL_RESOURCE_DIR="${PROJECT_SOURCE_DIR}/resources")
-target_link_libraries(kestrel_agent_core PUBLIC kestrel_agent_sim kestrel_localization kestrel_agent_control kestrel_agent_safety kestrel_agent_link
+target_link_libraries(kestrel_agent_core PUBLIC kestrel_agent_sim kestrel_localization kestrel_agent_control kestrel_agent_safety kestrel_agent_link kestrel_camera_pipeline
                       kestrel_mission yaml-cpp nlohmann_json::nlohmann_json Threads::Threads)
 
 add_executable(kestrel-agent app/main.cc)

@@ -3,6 +3,7 @@ if(TARGET kestrel_ocu_link)
   kestrel_test(e2e_link_test SOURCES e2e_link_test.cc LIBS kestrel_agent_core kestrel_ocu_link kestrel_testing)
   # The agent in the twin with an OCU: alarm latency, hovering by a wall, a link cut and the return.
   kestrel_test(failsafe_twin_test SOURCES failsafe_twin_test.cc LIBS kestrel_agent_core kestrel_ocu_link kestrel_testing)
+  kestrel_test(camera_twin_test SOURCES camera_twin_test.cc LIBS kestrel_agent_core kestrel_ocu_link kestrel_testing)
 endif()
 
 include(gui.cmake)

@@ -103,6 +103,10 @@ std::unique_ptr<Agent> Agent::Create(const AgentSetup& setup, ParamStore params,
 
   a->tick_period_ = Seconds(1.0 / p.Get("control.rate_hz"));
   a->telemetry_period_ = Seconds(1.0 / p.Get("telemetry.rate_hz"));
+  if (setup.camera) {
+    *error = a->StartCamera();
+    if (!error->empty()) return nullptr;
+  }
   return a;
 }
 
@@ -196,9 +200,11 @@ void Agent::Tick(Time now) {
   twin_->flight_controller().Command(Fly(sp, state, now, dt_s));
   ForwardModeEvents(now);
   PublishCollision(now, ForwardCollisionAlarms(now));
+  ServiceCamera(now);
   CompareWithTruth(now);
   if (now >= next_telemetry_) {
     PublishTelemetry(now);
+    if (camera_) link_->Broadcast(camera_->Status(now), now);
     next_telemetry_ += telemetry_period_;
   }
 }

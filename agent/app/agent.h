@@ -5,6 +5,7 @@
 // Time comes from the executor; the agent never reads a clock, so the same world and seed give the
 // same run.
 
+#include <atomic>
 #include <memory>
 #include <optional>
 #include <string>
@@ -12,6 +13,7 @@
 #include "agent/app/estimate_log.h"
 #include "agent/app/mission_executor.h"
 #include "agent/app/parameters.h"
+#include "agent/camera/camera_pipeline.h"
 #include "agent/control/mode_manager.h"
 #include "agent/control/position_loop.h"
 #include "agent/control/velocity_loop.h"
@@ -34,7 +36,8 @@ struct AgentSetup {
   std::string estimate_log_path;  // where the localization's estimate goes; empty: nowhere
   std::optional<mission::Mission> mission;  // flown without an OCU when set
   std::optional<sim::StartPose> start;      // where the vehicle starts instead of the world's start
-  bool camera = false;  // serve the twin's camera through Aravis ("Fake_1") for a camera pipeline
+  bool camera = false;  // run the camera pipeline on the twin's camera (Aravis "Fake_1")
+  std::string camera_archive_dir = "kestrel-archive";  // where recorded detail sessions go
   uint64_t seed = 1;
   bool serve_link = true;  // false: no socket (headless runs)
   std::string bind_address = "0.0.0.0";
@@ -130,6 +133,10 @@ class Agent : public link::OperatorHandler {
   std::vector<protocol::ParamInfo> DescribeParams(const std::string& name) override;
   void OnControllerLost(Time now) override;
   void OnControlTaken(Time now) override;
+  std::string ExecuteCameraCommand(const protocol::CameraCommand& command, Time now) override;
+
+  // The camera pipeline, when the agent runs one (setup.camera); null otherwise.
+  const camera::CameraPipeline* camera() const { return camera_.get(); }
 
  private:
   Agent(const AgentSetup& setup, ParamStore params);
@@ -155,12 +162,21 @@ class Agent : public link::OperatorHandler {
   void CompareWithTruth(Time now);
   void ForwardModeEvents(Time now);
   control::ModeOptions ModeOptionsFromParams() const;
+  // Opens the twin's camera through Aravis and starts the pipeline; returns "" or the problem.
+  std::string StartCamera();
+  // Gives the pipeline this tick's camera pose, sends the frames due and the camera's events.
+  void ServiceCamera(Time now);
+  // world_T_camera from this tick's estimate and the head's tilt.
+  Eigen::Isometry3d CameraPoseEstimate() const;
   safety::CollisionOptions CollisionOptionsFromParams() const;
   safety::FailsafeOptions FailsafeOptionsFromParams() const;
 
   AgentSetup setup_;
   ParamStore params_;
   std::unique_ptr<sim::Twin> twin_;
+  // After the twin: stopped (its thread joined) before the twin's camera bridge goes.
+  std::unique_ptr<camera::CameraPipeline> camera_;
+  std::atomic<int64_t> camera_clock_ns_{0};  // the last tick's time, for the camera driver
   std::unique_ptr<sim::TruthLog> truth_log_;
   std::unique_ptr<EstimateLog> estimate_log_;
   Duration estimate_log_period_{};

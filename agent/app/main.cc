@@ -31,7 +31,9 @@ options:
   --twin FILE        the twin's device list (default: the shipped resources/config/twin.yaml)
   --localization FILE  the localization's options (default: resources/config/localization.yaml)
   --mission FILE     fly this mission (docs/missions.md) without an OCU
-  --camera           serve the twin's inspection camera through Aravis (device Fake_1)
+  --camera           run the camera pipeline on the twin's inspection camera (Aravis, Fake_1):
+                     interleaved overview and detail frames to the OCU
+  --archive DIR      where recorded detail sessions go (default ./kestrel-archive)
   --key FILE         link key file (needed unless --headless)
   --port P           UDP port (overrides link.port)
   --bind ADDR        local address to listen on (default 0.0.0.0)
@@ -69,6 +71,7 @@ int main(int argc, char** argv) {
   std::optional<long> port;
   bool headless = false;
   bool camera = false;
+  std::string archive_dir = "kestrel-archive";
   double duration_s = 0;
   uint64_t seed = 1;
 
@@ -124,6 +127,9 @@ int main(int argc, char** argv) {
         headless = true;
       } else if (a == "--camera") {
         camera = true;
+      } else if (a == "--archive") {
+        if (!value(&v)) return Usage("--archive needs a directory");
+        archive_dir = v;
       } else {
         return Usage("unknown option '" + a + "'");
       }
@@ -172,6 +178,7 @@ int main(int argc, char** argv) {
   }
   setup.seed = seed;
   setup.camera = camera;
+  setup.camera_archive_dir = archive_dir;
   setup.serve_link = !headless;
   setup.bind_address = bind;
   if (!headless) {

@@ -16,11 +16,11 @@ namespace kestrel::agent::camera {
 // Where the overview image's pixels lie on the sensor: the readout (a sensor region, binned) is
 // reduced by pyramid_levels 2× Gaussian pyramid steps (cv::pyrDown: output pixel i is the
 // Gaussian-weighted sum centred on input pixel 2 i, output size (n + 1) / 2). The default is the
-// paper's overview (section 4): sensor x 0..3840, y 14..2734 binned 4 × 4 (960 × 680) reduced
+// paper's overview (section 4): sensor x 0..3840, y 12..2732 binned 4 × 4 (960 × 680) reduced
 // once to 480 × 340, so one overview pixel spans 8 × 8 sensor pixels and overview pixel (0, 0) is
 // centred on sensor pixel (1.5, 15.5).
 struct OverviewGeometry {
-  geometry::SensorReadout readout{0, 14, 3840, 2720, 4, 4};
+  geometry::SensorReadout readout{0, 12, 3840, 2720, 4, 4};  // OverviewReadout()
   int pyramid_levels = 1;
 
   // Returns the overview image's width in pixels (the readout width halved pyramid_levels times).

@@ -200,9 +200,9 @@ TEST(AoiSelectorTest, OverviewPixelsMapToTheirSensorPixels) {
   EXPECT_EQ(overview.width_px(), 480);
   EXPECT_EQ(overview.height_px(), 340);
   // Overview pixel (0, 0) is pyrDown's weighted sum centred on binned pixel (0, 0), which sums
-  // sensor pixels 0..3 × 14..17.
-  EXPECT_TRUE(overview.OverviewToSensor({0, 0}).isApprox(Eigen::Vector2d(1.5, 15.5)));
-  EXPECT_TRUE(overview.OverviewToSensor({479, 339}).isApprox(Eigen::Vector2d(3833.5, 2727.5)));
+  // sensor pixels 0..3 × 12..15.
+  EXPECT_TRUE(overview.OverviewToSensor({0, 0}).isApprox(Eigen::Vector2d(1.5, 13.5)));
+  EXPECT_TRUE(overview.OverviewToSensor({479, 339}).isApprox(Eigen::Vector2d(3833.5, 2725.5)));
   // One overview pixel is 8 × 8 sensor pixels.
   EXPECT_TRUE((overview.OverviewToSensor({11, 7}) - overview.OverviewToSensor({10, 6}))
                   .isApprox(Eigen::Vector2d(8, 8)));
@@ -237,10 +237,10 @@ TEST(AoiSelectorTest, ARectangleAroundAPointsOverviewPixelSelectsIt) {
   for (const OverviewGeometry& overview :
        {OverviewGeometry{}, OverviewGeometry{{0, 0, 3840, 2748, 2, 2}, 2}}) {
     const bool paper_overview = overview.readout.binning_h == 4;
-    // The overview pixel by hand: sensor = origin + 8 × overview, origin (1.5, 15.5) for the
+    // The overview pixel by hand: sensor = origin + 8 × overview, origin (1.5, 13.5) for the
     // paper's overview and (0.5, 0.5) for the other.
     const Eigen::Vector2d origin =
-        paper_overview ? Eigen::Vector2d(1.5, 15.5) : Eigen::Vector2d(0.5, 0.5);
+        paper_overview ? Eigen::Vector2d(1.5, 13.5) : Eigen::Vector2d(0.5, 0.5);
     int checked = 0;
     for (int i = 0; i < 200 && checked < 20; ++i) {
       const Eigen::Vector3d p_world = cloud[i].cast<double>();
@@ -302,7 +302,7 @@ TEST(AoiSelectorTest, RefusesBadRectanglesPosesAndGeometry) {
   PinholeIntrinsics no_focal = Ui1490();
   no_focal.fx_px = 0;
   EXPECT_FALSE(selector.Select(s.rect, overview, s.cloud_world, s.world_T_camera, no_focal).ok());
-  const OverviewGeometry too_deep{{0, 14, 3840, 2720, 4, 4}, 7};
+  const OverviewGeometry too_deep{{0, 12, 3840, 2720, 4, 4}, 7};
   EXPECT_NE(selector.Select(s.rect, too_deep, s.cloud_world, s.world_T_camera, Ui1490())
                 .error.find("pyramid_levels"),
             std::string::npos);

@@ -12,3 +12,10 @@ include(camera/interleave.cmake)     # kestrel_camera_interleave: overview/detai
 include(camera/aoi.cmake)            # kestrel_camera_aoi: AOI selection and tracking in 3D
 include(camera/stabilization.cmake)  # kestrel_camera_stabilization: NCC stabilization
 include(camera/streaming.cmake)      # kestrel_camera_streaming: encoding, pacing, recording
+
+# The runnable module that strings the stages together on the camera's thread.
+add_library(kestrel_camera_pipeline camera/camera_pipeline.cc)
+target_include_directories(kestrel_camera_pipeline PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(kestrel_camera_pipeline PUBLIC kestrel_camera_device kestrel_camera_interleave
+                      kestrel_camera_aoi kestrel_camera_stabilization kestrel_camera_streaming
+                      kestrel_protocol Threads::Threads)

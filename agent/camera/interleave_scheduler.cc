@@ -31,7 +31,11 @@ double ReadoutPixels(const geometry::SensorReadout& r) {
 }  // namespace
 
 geometry::SensorReadout OverviewReadout() {
-  return {0, (kSensorHeightPx - 2720) / 2, kSensorWidthPx, 2720, 4, 4};
+  // Centred as near as the binning grid allows: GenICam counts the offset in binned rows, so a
+  // camera rounds 14 down to 12 and reports a region other than the one asked for.
+  const int binning = 4;
+  const int offset_y = (kSensorHeightPx - 2720) / 2 / binning * binning;
+  return {0, offset_y, kSensorWidthPx, 2720, binning, binning};
 }
 
 std::string ValidateInterleaveOptions(const InterleaveOptions& o) {

@@ -124,7 +124,7 @@ TEST(InterleaveSchedulerTest, OverviewSettingsAreThePapersBinnedFullField) {
   o.overview_gain_db = 2;
   InterleaveScheduler s(o);
   const CameraSettings ov = s.OverviewSettings();
-  EXPECT_EQ(ov.readout, (geometry::SensorReadout{0, 14, 3840, 2720, 4, 4}));
+  EXPECT_EQ(ov.readout, (geometry::SensorReadout{0, 12, 3840, 2720, 4, 4}));
   EXPECT_EQ(ov.readout.readout_width_px(), 960);
   EXPECT_EQ(ov.readout.readout_height_px(), 680);
   EXPECT_EQ(geometry::CheckReadout(ov.readout, kSensorWidthPx, kSensorHeightPx), "");

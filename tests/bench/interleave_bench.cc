@@ -482,7 +482,7 @@ int Main(int argc, char** argv) {
       {"frame_overhead_s", camera.frame_overhead_s},
       {"overview_interval_s", Round(camera.IntervalS(probe.OverviewSettings()), 4)},
       {"detail_interval_s", Round(camera.IntervalS(*probe.DetailSettings()), 4)},
-      {"overview_readout", "3840 x 2720 at y 14, binned 4 x 4: 960 x 680 Mono8"},
+      {"overview_readout", "3840 x 2720 at y 12, binned 4 x 4: 960 x 680 Mono8"},
       {"detail_readout", std::to_string(aoi.width_px) + " x " + std::to_string(aoi.height_px) +
                              " at (" + std::to_string(aoi.offset_x_px) + ", " +
                              std::to_string(aoi.offset_y_px) + "), BayerRG8, unbinned"}};

@@ -1,0 +1,73 @@
+// The agent's glue to the camera pipeline (agent/camera/): the twin's camera through Aravis, the
+// pose and the wall cloud in, frames, status and events out on the link.
+
+#include <memory>
+
+#include "agent/app/agent.h"
+#include "agent/camera/aravis_camera.h"
+#include "shared/geometry/camera_mount.h"
+
+namespace kestrel::agent::app {
+
+std::string Agent::StartCamera() {
+  sim::AravisFakeCamera* bridge = twin_->camera();
+  if (!bridge || !bridge->camera()) return "camera: the twin serves no camera";
+  const sim::CameraOptions& sensor = twin_->config().camera;
+  camera::AravisCameraOptions device_options;
+  // The twin stamps frames in sim time: the driver tells frames exposed before a change by it.
+  device_options.camera_now = [this] { return Time(camera_clock_ns_.load()); };
+  std::string error;
+  std::unique_ptr<camera::AravisCamera> device =
+      camera::AravisCamera::Adopt(bridge->camera(), device_options, &error);
+  if (!device) return "camera: " + error;
+
+  camera::CameraPipelineOptions o;
+  o.sensor = geometry::IntrinsicsFromSensor(sensor.sensor_width_px, sensor.sensor_height_px,
+                                            sensor.pixel_pitch_m, sensor.focal_length_m);
+  o.recorder.archive_dir = setup_.camera_archive_dir;
+  try {
+    camera_ = std::make_unique<camera::CameraPipeline>(o, std::move(device));
+  } catch (const std::exception& e) {
+    return std::string("camera: ") + e.what();
+  }
+  camera_->PublishPose(last_tick_, CameraPoseEstimate(), estimate_.valid);
+  camera_->Start();
+  return "";
+}
+
+Eigen::Isometry3d Agent::CameraPoseEstimate() const {
+  const sim::CameraOptions& sensor = twin_->config().camera;
+  geometry::CameraMount mount;
+  mount.offset_body_m = sensor.mount_offset_body_m;
+  mount.stabilization_limit_rad = sensor.stabilization_limit_rad;
+  // The tilt is the head servo's feedback (the twin's mount).
+  const double tilt_rad = twin_->camera() ? twin_->camera()->tilt_rad() : 0.0;
+  return geometry::CameraPoseInWorld(mount, estimate_.world_T_body, tilt_rad);
+}
+
+void Agent::ServiceCamera(Time now) {
+  if (!camera_) return;
+  camera_clock_ns_ = now.count();
+  const bool pose_valid =
+      estimate_.valid && estimate_.health.state != slam::LocalizationState::kLost;
+  camera_->PublishPose(now, CameraPoseEstimate(), pose_valid);
+  for (protocol::VideoFrame& f : camera_->TakeFramesToSend(now)) link_->Broadcast(f, now);
+  for (const camera::DeviceEvent& e : camera_->TakeEvents()) {
+    link_->SendEvent(e.severity, "camera: " + e.text, now);
+    setup_.log("camera: " + e.text);
+  }
+}
+
+std::string Agent::ExecuteCameraCommand(const protocol::CameraCommand& command, Time now) {
+  if (!camera_) {
+    return std::string(protocol::ToString(command.type)) + " refused: no camera on this agent";
+  }
+  if (command.type == protocol::CameraCommandType::kSelectAoi) {
+    // The selection projects the map as it is now.
+    camera_->PublishCloud(
+        std::make_shared<const std::vector<Eigen::Vector3f>>(localization_->Cloud()));
+  }
+  return camera_->Execute(command, now);
+}
+
+}  // namespace kestrel::agent::app
