@@ -8,6 +8,7 @@
 
 #include <chrono>
 #include <filesystem>
+#include <map>
 #include <thread>
 
 #include "agent/app/agent.h"
@@ -24,6 +25,17 @@ using protocol::CommandAck;
 
 class CameraTwinTest : public ::testing::Test {
  protected:
+  // The world and where the vehicle starts; the orbit test flies in the room.
+  virtual std::string World() const { return "multifloor"; }
+  virtual agent::sim::StartPose Start() const {
+    // The multifloor corridor's west end wall, 1.5 m ahead of the vehicle on its platform.
+    agent::sim::StartPose start;
+    start.position_m = Eigen::Vector3d(1.5, 6.0, 0.1);
+    start.yaw_rad = M_PI;
+    start.landed = true;
+    return start;
+  }
+
   void SetUp() override {
     archive_ = std::filesystem::temp_directory_path() /
                ("kestrel_camera_twin_" + std::to_string(::getpid()));
@@ -32,13 +44,8 @@ class CameraTwinTest : public ::testing::Test {
     agent::app::ParamStore params(agent::app::AgentParamSpecs());
     params.Set("link.port", 0, /*at_start=*/true);
     agent::app::AgentSetup setup;
-    // The multifloor corridor's west end wall, 1.5 m ahead of the vehicle on its platform.
-    setup.world_path = testing::SourcePath("resources/worlds/multifloor.yaml");
-    agent::sim::StartPose start;
-    start.position_m = Eigen::Vector3d(1.5, 6.0, 0.1);
-    start.yaw_rad = M_PI;
-    start.landed = true;
-    setup.start = start;
+    setup.world_path = testing::SourcePath("resources/worlds/" + World() + ".yaml");
+    setup.start = Start();
     setup.seed = 5;
     setup.camera = true;
     setup.camera_archive_dir = archive_.string();
@@ -60,13 +67,15 @@ class CameraTwinTest : public ::testing::Test {
     std::filesystem::remove_all(archive_);
   }
 
-  // Steps sim time in 5 ms ticks, no faster than real time, until done() or the time is up.
+  // Steps sim time in 5 ms ticks, no faster than real time, until done() or the time is up;
+  // every_tick runs after each.
   bool RunUntil(double seconds, const std::function<bool()>& done = nullptr) {
     const int steps = static_cast<int>(seconds * 200 + 0.5);
     for (int i = 0; i < steps; ++i) {
       now_ += Seconds(0.005);
       agent_->RunUntil(now_);
       ocu_->Poll(now_);
+      if (every_tick_) every_tick_();
       std::this_thread::sleep_until(wall_start_ + std::chrono::nanoseconds(now_.count()));
       if (done && done()) return true;
     }
@@ -126,6 +135,7 @@ class CameraTwinTest : public ::testing::Test {
     return c;
   }
 
+  std::function<void()> every_tick_;
   std::filesystem::path archive_;
   protocol::Key key_;
   std::unique_ptr<agent::app::Agent> agent_;
@@ -215,6 +225,117 @@ TEST_F(CameraTwinTest, SelectedAoiComesBackAsTrackedStabilizedDetailsAndIsRecord
   ASSERT_EQ(Camera(Simple(protocol::CameraCommandType::kClearAoi)).result, AckResult::kAccepted);
   RunUntil(1.0);
   EXPECT_EQ(ocu_->camera()->aoi_state, protocol::AoiState::kNone);
+}
+
+// The paper's Figure 8: selected once, the object is inspected from other viewpoints. The vehicle
+// flies a 90° arc around a point of the room's south wall with the camera 1.5 m from it, facing
+// it, on its own SLAM estimate; in every detail frame the target's true projection (the twin's
+// camera pose at the frame's capture) must lie inside the detail AOI, and the worst distance from
+// the AOI's centre is reported (docs/camera.md: 10 mm of d_thresh alone is 32 px at 1.5 m).
+class CameraOrbitTest : public CameraTwinTest {
+ protected:
+  std::string World() const override { return "room"; }
+  agent::sim::StartPose Start() const override {
+    agent::sim::StartPose start;
+    start.position_m = ArcPoint(-kHalfArc);
+    start.yaw_rad = ArcYaw(-kHalfArc);
+    start.landed = true;
+    start.position_m.z() = 0.1;
+    return start;
+  }
+  // The body centre on the arc (camera 1.5 m from the target: the head is 0.3 m ahead).
+  static Eigen::Vector3d ArcPoint(double angle_rad) {
+    return kTarget + Eigen::Vector3d(std::sin(angle_rad), std::cos(angle_rad), 0) * 1.8 +
+           Eigen::Vector3d(0, 0, kAltitude - kTarget.z());
+  }
+  static double ArcYaw(double angle_rad) {
+    return std::atan2(-std::cos(angle_rad), -std::sin(angle_rad));
+  }
+
+  static constexpr double kHalfArc = M_PI / 4;
+  static constexpr double kAltitude = 1.0;  // the takeoff altitude
+  static inline const Eigen::Vector3d kTarget{5.0, 0.0, 1.0};
+};
+
+TEST_F(CameraOrbitTest, ATargetSelectedOnceStaysInTheDetailAroundA90DegreeArc) {
+  ASSERT_TRUE(RunUntil(3.0, [&] { return ocu_->state() == protocol::LinkState::kUp; }));
+  ASSERT_EQ(Command(protocol::CommandType::kTakeControl).result, AckResult::kAccepted);
+  ASSERT_EQ(Command(protocol::CommandType::kTakeoff).result, AckResult::kAccepted);
+  ASSERT_TRUE(RunUntil(15.0, [&] { return agent_->mode() == protocol::FlightMode::kHold; }));
+  RunUntil(2.0);  // the climb settles
+  ASSERT_TRUE(RunUntil(5.0, [&] { return ocu_->overviews_received() >= 2; })) << Diagnose();
+  const CommandAck selected = Camera(Select(225, 155, 255, 185));
+  ASSERT_EQ(selected.result, AckResult::kAccepted) << selected.reason;
+
+  // The twin's camera pose by sim time, to score every detail frame.
+  std::map<int64_t, agent::sim::BodyState> truth;
+  every_tick_ = [&] { truth[now_.count()] = agent_->twin().truth(); };
+  const agent::sim::CameraOptions& cam = agent_->twin().config().camera;
+  const geometry::PinholeCamera sensor(geometry::IntrinsicsFromSensor(
+      cam.sensor_width_px, cam.sensor_height_px, cam.pixel_pitch_m, cam.focal_length_m));
+  auto true_camera = [&](uint64_t capture_us) -> std::optional<Eigen::Isometry3d> {
+    auto it = truth.lower_bound(static_cast<int64_t>(capture_us) * 1000);
+    if (it == truth.end()) return std::nullopt;
+    return agent::sim::CameraPoseInWorld(cam, it->second, 0.0);
+  };
+  // The object as selected: O_w, from the map and the estimate at the selection.
+  ASSERT_TRUE(agent_->camera()->aoi_target());
+  const Eigen::Vector3d target_world = agent_->camera()->aoi_target()->center_world_m;
+  EXPECT_LT(std::abs(target_world.y() - kTarget.y()), 0.1) << "O_w is not on the south wall";
+  double worst_px = 0, sum2_px = 0;
+  int scored = 0, outside = 0;
+  uint64_t last_frame = 0;
+  auto score = [&] {
+    if (!ocu_->detail() || ocu_->detail()->frame_id == last_frame) return;
+    const protocol::VideoFrame& d = *ocu_->detail();
+    last_frame = d.frame_id;
+    const std::optional<Eigen::Isometry3d> world_T_camera = true_camera(d.capture_time_us);
+    if (!world_T_camera) return;
+    const Eigen::Vector2d centre(d.aoi_px[0] + (d.aoi_px[2] - 1) / 2.0,
+                                 d.aoi_px[1] + (d.aoi_px[3] - 1) / 2.0);
+    const std::optional<Eigen::Vector2d> px = sensor.ProjectWorld(*world_T_camera, target_world);
+    ++scored;
+    if (!px || std::abs(px->x() - centre.x()) > d.aoi_px[2] / 2.0 ||
+        std::abs(px->y() - centre.y()) > d.aoi_px[3] / 2.0) {
+      ++outside;
+      return;
+    }
+    worst_px = std::max(worst_px, (*px - centre).norm());
+    sum2_px += (*px - centre).squaredNorm();
+  };
+
+  // The arc at about 0.2 m/s: a virtual point moved along it, the heading on the target.
+  const int steps = 140;
+  for (int k = 0; k <= steps; ++k) {
+    const double a = -kHalfArc + 2 * kHalfArc * k / steps;
+    protocol::Command c;
+    c.type = protocol::CommandType::kVirtualPoint;
+    const Eigen::Vector3d p = ArcPoint(a);
+    for (int i = 0; i < 3; ++i) c.position_m[i] = static_cast<float>(p[i]);
+    c.yaw_rad = static_cast<float>(ArcYaw(a));
+    ocu_->SendCommand(c, now_);
+    RunUntil(0.1, [&] {
+      score();
+      return false;
+    });
+  }
+  RunUntil(3.0, [&] {
+    score();
+    return false;
+  });
+  const auto& arrived = agent_->twin().truth();
+  EXPECT_LT((arrived.position_world - ArcPoint(kHalfArc)).head<2>().norm(), 0.3)
+      << "the vehicle did not fly the arc";
+  const double rms_px = scored > outside ? std::sqrt(sum2_px / (scored - outside)) : 0.0;
+  RecordProperty("worst_target_error_px", std::to_string(worst_px));
+  RecordProperty("rms_target_error_px", std::to_string(rms_px));
+  std::printf(
+      "orbit: %d details scored, %d with the target outside the AOI, %.1f px RMS and "
+      "%.1f px worst from the AOI centre\n",
+      scored, outside, rms_px, worst_px);
+  EXPECT_GE(scored, 8) << Diagnose();
+  EXPECT_EQ(outside, 0);
+  EXPECT_EQ(agent_->twin().dynamics().contacts().size(), 0u);
 }
 
 }  // namespace

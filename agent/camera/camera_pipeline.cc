@@ -464,6 +464,11 @@ AoiTrackStatus CameraPipeline::aoi_status() const {
   return tracker_->status();
 }
 
+std::optional<AoiTarget> CameraPipeline::aoi_target() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return tracker_->target();
+}
+
 DetailRecorderStats CameraPipeline::recorder_stats() const {
   std::lock_guard<std::mutex> lock(mu_);
   return recorder_.stats();

@@ -101,6 +101,8 @@ class CameraPipeline {
   InterleaveStats interleave_stats(Time now) const;
   FrameStreamerStats streamer_stats(Time now) const;
   AoiTrackStatus aoi_status() const;
+  // The selected object (O_w, its size), when one is.
+  std::optional<AoiTarget> aoi_target() const;
   DetailRecorderStats recorder_stats() const;
   CameraDeviceStats device_stats() const;
 
