@@ -22,6 +22,17 @@ std::string Agent::StartCamera() {
   if (!device) return "camera: " + error;
 
   camera::CameraPipelineOptions o;
+  const ParamStore& p = params_;
+  o.interleave.overviews_per_detail = p.GetInt("camera.overviews_per_detail");
+  o.interleave.required_detail_rate_hz = p.Get("camera.detail_rate_hz");
+  o.interleave.link_budget_bit_per_s = p.Get("camera.link_budget_mbps") * 1e6;
+  o.streamer.bucket.rate_bps = o.interleave.link_budget_bit_per_s;
+  o.interleave.overview_exposure_us = p.Get("camera.overview_exposure_us");
+  o.interleave.detail_exposure_us = p.Get("camera.detail_exposure_us");
+  o.tracker.detail_width_px = p.GetInt("camera.detail_width_px");
+  o.tracker.detail_height_px = p.GetInt("camera.detail_height_px");
+  o.encoder.overview_jpeg_quality = p.GetInt("camera.overview_jpeg_quality");
+  o.encoder.detail_jpeg_quality = p.GetInt("camera.detail_jpeg_quality");
   o.sensor = geometry::IntrinsicsFromSensor(sensor.sensor_width_px, sensor.sensor_height_px,
                                             sensor.pixel_pitch_m, sensor.focal_length_m);
   o.recorder.archive_dir = setup_.camera_archive_dir;

@@ -134,6 +134,26 @@ const std::vector<ParamSpec>& AgentParamSpecs() {
         "on a critical battery: 1 return to the takeoff point, 0 land where it is"),
       D("failsafe.localization_lost_after_s", 0.5, 0.0, 10.0, "s",
         "localization lost this long: hold on the velocity estimate and the range sensors"),
+      // The camera pipeline's start values; the operator changes them in flight with camera
+      // requests (docs/camera.md).
+      I("camera.overviews_per_detail", 0, 0, 16, "",
+        "overview frames between two details (0: the largest that meets the detail rate and the "
+        "link budget)",
+        false),
+      D("camera.detail_rate_hz", 1.0, 0.05, 10.0, "Hz", "detail frames the inspector needs", false),
+      D("camera.link_budget_mbps", 20.0, 0.5, 200.0, "Mbit/s",
+        "share of the link the camera's frames may use", false),
+      D("camera.overview_exposure_us", 2000, 50, 500000, "µs", "exposure of the overview frames",
+        false),
+      D("camera.detail_exposure_us", 10000, 50, 500000, "µs", "exposure of the detail frames",
+        false),
+      I("camera.detail_width_px", 600, 160, 1920, "px", "the detail AOI's width on the sensor",
+        false),
+      I("camera.detail_height_px", 480, 128, 1536, "px", "the detail AOI's height on the sensor",
+        false),
+      I("camera.overview_jpeg_quality", 80, 1, 100, "", "JPEG quality of the overview stream",
+        false),
+      I("camera.detail_jpeg_quality", 90, 1, 100, "", "JPEG quality of the detail stream", false),
   };
   return kSpecs;
 }

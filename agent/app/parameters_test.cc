@@ -41,8 +41,8 @@ TEST(ParamStoreTest, UnknownKeyNamesTheKeyTheLineAndTheAllowedKeys) {
 TEST(ParamStoreTest, UnknownSectionNamesTheKnownSections) {
   ParamStore store(AgentParamSpecs());
   const std::string error = store.LoadYaml(WriteTempFile("lnk:\n  port: 47801\n"));
-  EXPECT_NE(error.find(":2: unknown key 'lnk.port'; known sections: collision, control, failsafe, "
-                       "link, telemetry"),
+  EXPECT_NE(error.find(":2: unknown key 'lnk.port'; known sections: camera, collision, control, "
+                       "failsafe, link, telemetry"),
             std::string::npos)
       << error;
 }

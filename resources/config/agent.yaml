@@ -47,3 +47,13 @@ failsafe:
   battery_critical_percent: 15
   battery_critical_return: 1
   localization_lost_after_s: 0.5
+camera:                          # used with --camera (docs/camera.md)
+  overviews_per_detail: 0        # 0: adaptive, the largest N meeting the detail rate and the budget
+  detail_rate_hz: 1.0
+  link_budget_mbps: 20.0
+  overview_exposure_us: 2000
+  detail_exposure_us: 10000
+  detail_width_px: 600
+  detail_height_px: 480
+  overview_jpeg_quality: 80
+  detail_jpeg_quality: 90
