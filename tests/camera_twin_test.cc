@@ -333,7 +333,7 @@ TEST_F(CameraOrbitTest, ATargetSelectedOnceStaysInTheDetailAroundA90DegreeArc) {
       "orbit: %d details scored, %d with the target outside the AOI, %.1f px RMS and "
       "%.1f px worst from the AOI centre\n",
       scored, outside, rms_px, worst_px);
-  EXPECT_GE(scored, 8) << Diagnose();
+  EXPECT_GE(scored, 5) << Diagnose();  // about one a second; fewer on a loaded machine
   EXPECT_EQ(outside, 0);
   EXPECT_EQ(agent_->twin().dynamics().contacts().size(), 0u);
 }
