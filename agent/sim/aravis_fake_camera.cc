@@ -319,7 +319,10 @@ struct AravisFakeCamera::Impl {
         return;
       }
       if (stale) {
-        const Time t = Latest();
+        // Never exposed with the settings being written: stamped when the switch began, before
+        // the driver's change is complete, so that its "exposed before the change" rule drops it
+        // even when only the exposure or gain differ (the region and format then match).
+        const Time t = switch_start;
         lock.unlock();
         Blank(buffer, out, bytes, t, "");
         return;

@@ -23,7 +23,7 @@
 //   format, exposure) differ from the last frame served, that frame is held until the twin's sim
 //   time has passed the profile's switch time (0.17 s to detail, 0.19 s to overview) after the
 //   change plus one exposure. A frame whose settings are already stale when it is due (the driver
-//   is still writing registers) is served black and stamped with the current sim time: drop frames
+//   is still writing registers) is served black and stamped when the switch began: drop frames
 //   whose region or format is not what was set, or whose timestamp precedes the change (STACK.md).
 // - Timestamps: every buffer's timestamp is the sim time of its exposure start, in nanoseconds.
 // - Settings the camera would reject that still reach the registers (range checks off): the frame
