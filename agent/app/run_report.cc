@@ -30,6 +30,32 @@ std::string RunReportJson(const Agent& agent, const std::string& world_path, uin
                  {"failsafe", protocol::ToString(agent.failsafe().state())}};
   j["control"] = {{"pitch_bias_estimate_rad", f.pitch_bias_estimate_rad},
                   {"pitch_bias_truth_rad", f.pitch_bias_truth_rad}};
+  // The camera pipeline's counters, when it ran (--camera).
+  if (const camera::CameraPipeline* cam = agent.camera()) {
+    const camera::CameraPipelineCounters c = cam->counters();
+    const camera::CameraDeviceStats d = cam->device_stats();
+    const camera::InterleaveStats s = cam->interleave_stats(Seconds(f.duration_s));
+    const camera::FrameStreamerStats st = cam->streamer_stats(Seconds(f.duration_s));
+    j["camera"] = {
+        {"frames", c.frames},
+        {"overviews", c.overviews},
+        {"details", c.details},
+        {"processing_errors", c.processing_errors},
+        {"settings_refused", c.settings_refused},
+        {"frames_without_pose", c.frames_without_pose},
+        {"objects_selected", c.objects_selected},
+        {"switch_to_detail_mean_s", s.switch_to_detail.mean_s},
+        {"switch_to_overview_mean_s", s.switch_to_overview.mean_s},
+        {"overviews_per_detail", s.choice.overviews_per_detail},
+        {"sent", st.of(camera::FrameMode::kOverview).sent + st.of(camera::FrameMode::kDetail).sent},
+        {"dropped", st.of(camera::FrameMode::kOverview).DroppedTotal() +
+                        st.of(camera::FrameMode::kDetail).DroppedTotal()},
+        {"device_frames", d.frames_delivered},
+        {"device_timeouts", d.timeouts},
+        {"device_disconnects", d.disconnects},
+        {"recorded", cam->recorder_stats().frames_written},
+        {"last_error", c.last_error}};
+  }
   j["truth_log"] = truth_log_path;
   j["estimate_log"] = estimate_log_path;
   j["sensors"] = {{"laser_scans", f.scans},
