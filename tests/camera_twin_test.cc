@@ -147,6 +147,13 @@ class CameraTwinTest : public ::testing::Test {
 TEST_F(CameraTwinTest, SelectedAoiComesBackAsTrackedStabilizedDetailsAndIsRecorded) {
   ASSERT_TRUE(RunUntil(3.0, [&] { return ocu_->state() == protocol::LinkState::kUp; }));
   ASSERT_EQ(Command(protocol::CommandType::kTakeControl).result, AckResult::kAccepted);
+  // On the platform the camera looks at the floor below the laser's plane: no map points there,
+  // refused with the reason.
+  ASSERT_TRUE(RunUntil(10.0, [&] { return ocu_->overviews_received() >= 1; })) << Diagnose();
+  const CommandAck empty = Camera(Select(200, 280, 280, 330));
+  EXPECT_EQ(empty.result, AckResult::kRefused);
+  EXPECT_NE(empty.reason.find("no map points"), std::string::npos) << empty.reason;
+
   ASSERT_EQ(Command(protocol::CommandType::kTakeoff).result, AckResult::kAccepted);
   ASSERT_TRUE(RunUntil(15.0, [&] { return agent_->mode() == protocol::FlightMode::kHold; }));
 
@@ -163,11 +170,6 @@ TEST_F(CameraTwinTest, SelectedAoiComesBackAsTrackedStabilizedDetailsAndIsRecord
   EXPECT_EQ(overview.data[0], 0xFF);  // a JPEG's SOI marker
   EXPECT_EQ(overview.data[1], 0xD8);
   EXPECT_EQ(ocu_->details_received(), 0u);
-
-  // Above the highest wall the laser swept there are no map points: refused, with the reason.
-  const CommandAck empty = Camera(Select(200, 2, 280, 30));
-  EXPECT_EQ(empty.result, AckResult::kRefused);
-  EXPECT_NE(empty.reason.find("no map points"), std::string::npos) << empty.reason;
 
   // The end wall at the image centre: selected, then tracked in colour at full resolution.
   const CommandAck selected = Camera(Select(215, 150, 265, 190));
