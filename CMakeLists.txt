@@ -13,6 +13,8 @@ endif()
 option(KESTREL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(KESTREL_BUILD_OCU "Build the Qt operator control unit" ON)
 option(KESTREL_BUILD_TESTS "Build the tests and benchmarks" ON)
+# The benchmark tools time code, which the sanitizer build (packaging/test.sh) does not: it skips them.
+option(KESTREL_BUILD_BENCHMARKS "Build the benchmark tools along with the tests" ON)
 
 add_compile_options(-Wall -Wextra)
 if(KESTREL_SANITIZE)

@@ -18,30 +18,32 @@ add_test(NAME slam_eval_e2e
          COMMAND ${CMAKE_COMMAND} -DEVAL=$<TARGET_FILE:kestrel-slam-eval> -DSOURCE=${PROJECT_SOURCE_DIR}
                  -DWORK=${CMAKE_CURRENT_BINARY_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/slam_eval_e2e.cmake)
 
-# kestrel-bench: Google Benchmark, JSON with --benchmark_format=json. Not part of the test run.
-if(TARGET kestrel_ocu_link)
-  add_executable(kestrel-bench bench/protocol_bench.cc bench/loopback_command_bench.cc)
-  target_compile_definitions(kestrel-bench PRIVATE KESTREL_SOURCE_DIR_DEFAULT="${PROJECT_SOURCE_DIR}")
-  target_link_libraries(kestrel-bench PRIVATE kestrel_agent_core kestrel_ocu_link kestrel_testing benchmark::benchmark benchmark::benchmark_main)
+if(KESTREL_BUILD_BENCHMARKS)
+  # kestrel-bench: Google Benchmark, JSON with --benchmark_format=json. Not part of the test run.
+  if(TARGET kestrel_ocu_link)
+    add_executable(kestrel-bench bench/protocol_bench.cc bench/loopback_command_bench.cc)
+    target_compile_definitions(kestrel-bench PRIVATE KESTREL_SOURCE_DIR_DEFAULT="${PROJECT_SOURCE_DIR}")
+    target_link_libraries(kestrel-bench PRIVATE kestrel_agent_core kestrel_ocu_link kestrel_testing benchmark::benchmark benchmark::benchmark_main)
+  endif()
+
+  # kestrel-twin-bench: the digital twin's speed (lockstep sensor suite, camera rendering), JSON with
+  # --benchmark_format=json. Not part of the test run.
+  add_executable(kestrel-twin-bench bench/twin_lockstep_bench.cc bench/camera_render_bench.cc)
+  target_compile_definitions(kestrel-twin-bench PRIVATE KESTREL_SOURCE_DIR_DEFAULT="${PROJECT_SOURCE_DIR}")
+  target_link_libraries(kestrel-twin-bench PRIVATE kestrel_agent_core kestrel_testing benchmark::benchmark benchmark::benchmark_main)
+
+  # kestrel-slam-bench: the planar SLAM's cost per scan of the twin's laser in the boiler, for 10, 30
+  # and 100 particles and both proposals, JSON with --benchmark_format=json. Not part of the test run.
+  add_executable(kestrel-slam-bench bench/slam_bench.cc)
+  target_compile_definitions(kestrel-slam-bench PRIVATE KESTREL_SOURCE_DIR_DEFAULT="${PROJECT_SOURCE_DIR}")
+  target_link_libraries(kestrel-slam-bench PRIVATE kestrel_slam kestrel_agent_sim kestrel_testing benchmark::benchmark benchmark::benchmark_main)
+
+  # kestrel-collision-bench: the collision guard from scan in to alarm out (AddScan of the twin's
+  # 1081 beams, Update, Limit, TakeLevelChanges), JSON with --benchmark_format=json. Not part of the
+  # test run.
+  add_executable(kestrel-collision-bench bench/collision_bench.cc)
+  target_link_libraries(kestrel-collision-bench PRIVATE kestrel_agent_safety benchmark::benchmark benchmark::benchmark_main)
 endif()
-
-# kestrel-twin-bench: the digital twin's speed (lockstep sensor suite, camera rendering), JSON with
-# --benchmark_format=json. Not part of the test run.
-add_executable(kestrel-twin-bench bench/twin_lockstep_bench.cc bench/camera_render_bench.cc)
-target_compile_definitions(kestrel-twin-bench PRIVATE KESTREL_SOURCE_DIR_DEFAULT="${PROJECT_SOURCE_DIR}")
-target_link_libraries(kestrel-twin-bench PRIVATE kestrel_agent_core kestrel_testing benchmark::benchmark benchmark::benchmark_main)
-
-# kestrel-slam-bench: the planar SLAM's cost per scan of the twin's laser in the boiler, for 10, 30
-# and 100 particles and both proposals, JSON with --benchmark_format=json. Not part of the test run.
-add_executable(kestrel-slam-bench bench/slam_bench.cc)
-target_compile_definitions(kestrel-slam-bench PRIVATE KESTREL_SOURCE_DIR_DEFAULT="${PROJECT_SOURCE_DIR}")
-target_link_libraries(kestrel-slam-bench PRIVATE kestrel_slam kestrel_agent_sim kestrel_testing benchmark::benchmark benchmark::benchmark_main)
-
-# kestrel-collision-bench: the collision guard from scan in to alarm out (AddScan of the twin's
-# 1081 beams, Update, Limit, TakeLevelChanges), JSON with --benchmark_format=json. Not part of the
-# test run.
-add_executable(kestrel-collision-bench bench/collision_bench.cc)
-target_link_libraries(kestrel-collision-bench PRIVATE kestrel_agent_safety benchmark::benchmark benchmark::benchmark_main)
 
 # Collision avoidance in the twin (avoidance_twin_test.cc): one ctest entry per scenario, so that
 # they run side by side; each flies KESTREL_AVOIDANCE_SEEDS seeds (1 by default: CI time under ASan; 50 for the evaluation).

@@ -11,8 +11,10 @@ if(KESTREL_BUILD_TESTS)
 
   # kestrel-interleave-bench: the paper's Figure 7 for this pipeline (detail and overview rates
   # against 1..16 interleaved overviews, in sim time) and the adaptive choice, as JSON. Not a test.
-  add_executable(kestrel-interleave-bench ${PROJECT_SOURCE_DIR}/tests/bench/interleave_bench.cc)
-  target_compile_definitions(kestrel-interleave-bench PRIVATE KESTREL_SOURCE_DIR_DEFAULT="${PROJECT_SOURCE_DIR}")
-  target_link_libraries(kestrel-interleave-bench PRIVATE kestrel_camera_interleave kestrel_sim_camera kestrel_sim_world
-                        opencv_core opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json)
+  if(KESTREL_BUILD_BENCHMARKS)
+    add_executable(kestrel-interleave-bench ${PROJECT_SOURCE_DIR}/tests/bench/interleave_bench.cc)
+    target_compile_definitions(kestrel-interleave-bench PRIVATE KESTREL_SOURCE_DIR_DEFAULT="${PROJECT_SOURCE_DIR}")
+    target_link_libraries(kestrel-interleave-bench PRIVATE kestrel_camera_interleave kestrel_sim_camera kestrel_sim_world
+                          opencv_core opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json)
+  endif()
 endif()

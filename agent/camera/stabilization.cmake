@@ -8,7 +8,9 @@ if(KESTREL_BUILD_TESTS)
                LIBS kestrel_camera_stabilization kestrel_testing)
   # kestrel-stabilization-bench: time per 600x480 detail frame, gray and RGB, JSON with
   # --benchmark_format=json. Not part of the test run.
-  add_executable(kestrel-stabilization-bench ${PROJECT_SOURCE_DIR}/tests/bench/stabilization_bench.cc)
-  target_link_libraries(kestrel-stabilization-bench PRIVATE kestrel_camera_stabilization
-                        benchmark::benchmark benchmark::benchmark_main)
+  if(KESTREL_BUILD_BENCHMARKS)
+    add_executable(kestrel-stabilization-bench ${PROJECT_SOURCE_DIR}/tests/bench/stabilization_bench.cc)
+    target_link_libraries(kestrel-stabilization-bench PRIVATE kestrel_camera_stabilization
+                          benchmark::benchmark benchmark::benchmark_main)
+  endif()
 endif()
