@@ -7,6 +7,7 @@
 #include <cmath>
 #include <thread>
 
+#include "agent/sim/testing/fake_camera_clock.h"
 #include "agent/sim/testing/fake_world_camera.h"
 
 namespace kestrel::agent::sim {
@@ -16,39 +17,8 @@ using testing::FakePatchWall;
 
 constexpr double kDeg = M_PI / 180;
 
-BodyState Hover(Time t) {
-  BodyState b;
-  b.time = t;
-  b.position_world = Eigen::Vector3d(0, 0, 1);
-  return b;
-}
-
-// The twin's side: publishes a hovering body at a sim clock running at 5× real time.
-class SimClock {
- public:
-  explicit SimClock(AravisFakeCamera* bridge) : bridge_(bridge) {
-    bridge_->Update(Hover(Time{}));
-    thread_ = std::thread([this] {
-      while (!stop_) {
-        std::this_thread::sleep_for(std::chrono::milliseconds(1));
-        const Time t = now_.load() + Seconds(0.005);
-        bridge_->Update(Hover(t));
-        now_ = t;
-      }
-    });
-  }
-  ~SimClock() {
-    stop_ = true;
-    thread_.join();
-  }
-  Time now() const { return now_; }
-
- private:
-  AravisFakeCamera* bridge_;
-  std::atomic<bool> stop_{false};
-  std::atomic<Time> now_{Time{}};
-  std::thread thread_;
-};
+using testing::Hover;
+using testing::SimClock;
 
 // What an agent's driver does: its own stream and buffers on the bridge's camera.
 class Grabber {
