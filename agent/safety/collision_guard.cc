@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "agent/safety/half_plane_projection.h"
+
 namespace kestrel::agent::safety {
 namespace {
 
@@ -32,7 +34,6 @@ std::string Format(const char* format, double a, double b = 0, double c = 0, dou
   return buffer;
 }
 
-constexpr double kSameObjectM = 0.3;  // a bin this near its sector's minimum sees the same object
 // Neighbouring bins on one surface differ by less than this (a wall at 70° of incidence, 1 m off,
 // steps 0.12 m per 2.5° bin); more is an edge between objects.
 constexpr double kSameSurfaceStepM = 0.15;
@@ -45,61 +46,6 @@ constexpr double kOncomingSmoothing = 0.2;
 // object is taken for the same when it moved less than this speed (plus the vehicle's) allows.
 constexpr double kMaxOncomingMps = 1.5;
 constexpr size_t kRecentScans = 24;
-
-// The half-plane direction . h <= cap.
-struct HalfPlane {
-  Eigen::Vector2d direction;
-  double cap;
-};
-
-using Polygon = std::vector<Eigen::Vector2d>;
-
-// Clips the convex polygon in by the half-plane into out (empty when nothing is left).
-void Clip(const Polygon& in, const HalfPlane& plane, Polygon* out) {
-  out->clear();
-  const size_t n = in.size();
-  for (size_t i = 0; i < n; ++i) {
-    const Eigen::Vector2d& a = in[i];
-    const Eigen::Vector2d& b = in[(i + 1) % n];
-    const double da = plane.direction.dot(a) - plane.cap;
-    const double db = plane.direction.dot(b) - plane.cap;
-    if (da <= 0) out->push_back(a);
-    if ((da < 0 && db > 0) || (da > 0 && db < 0)) out->push_back(a + (da / (da - db)) * (b - a));
-  }
-}
-
-// Returns the point nearest to p of the intersection of the half-planes and the square of half
-// side bound around 0, or NaN when the intersection is empty.
-Eigen::Vector2d ProjectOntoHalfPlanes(const Eigen::Vector2d& p,
-                                      const std::vector<HalfPlane>& planes, double bound) {
-  bool inside = true;
-  for (const HalfPlane& plane : planes) inside = inside && plane.direction.dot(p) <= plane.cap;
-  if (inside) return p;
-  Polygon polygon = {{bound, bound}, {-bound, bound}, {-bound, -bound}, {bound, -bound}};
-  Polygon clipped;
-  clipped.reserve(planes.size() + 4);
-  polygon.reserve(planes.size() + 4);
-  for (const HalfPlane& plane : planes) {
-    Clip(polygon, plane, &clipped);
-    polygon.swap(clipped);
-    if (polygon.empty()) return Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
-  }
-  Eigen::Vector2d best = polygon.front();
-  double best_d2 = (best - p).squaredNorm();
-  for (size_t i = 0; i < polygon.size(); ++i) {
-    const Eigen::Vector2d& a = polygon[i];
-    const Eigen::Vector2d e = polygon[(i + 1) % polygon.size()] - a;
-    const double e2 = e.squaredNorm();
-    const double t = e2 > 0 ? std::clamp((p - a).dot(e) / e2, 0.0, 1.0) : 0.0;
-    const Eigen::Vector2d q = a + t * e;
-    const double d2 = (q - p).squaredNorm();
-    if (d2 < best_d2) {
-      best_d2 = d2;
-      best = q;
-    }
-  }
-  return best;
-}
 
 const CollisionOptions& Validated(const CollisionOptions& options) {
   const std::string problem = ValidateCollisionOptions(options);
@@ -651,26 +597,11 @@ LimitResult CollisionGuard::Limit(const Eigen::Vector3d& velocity_body_mps, Time
         // Inside d_min on opposite sides: no velocity backs off from all as fast as each asks.
         // Every back-off is eased by the same least amount that leaves a way out (at most all of
         // it: then only approaching is stopped), so the deepest still backs off the fastest.
-        auto eased = [&](double by) {
-          std::vector<HalfPlane> out = planes;
-          for (HalfPlane& plane : out) {
-            if (plane.cap < 0) plane.cap = std::min(0.0, plane.cap + by);
-          }
-          return out;
-        };
-        double feasible = retreat_mps, infeasible = 0;
-        for (int k = 0; k < 16; ++k) {
-          const double mid = 0.5 * (feasible + infeasible);
-          if (ProjectOntoHalfPlanes(command, eased(mid), bound).allFinite()) {
-            feasible = mid;
-          } else {
-            infeasible = mid;
-          }
-        }
-        h = ProjectOntoHalfPlanes(command, eased(feasible), bound);
+        const EasedProjection eased = ProjectEasingBackOffs(command, planes, bound, retreat_mps);
+        h = eased.point;
         if (!h.allFinite()) h = stop;
         boxed_in = true;
-        eased_mps = feasible;
+        eased_mps = eased.eased_by;
       } else {
         const double longest =
             std::max(stop.norm(), std::max(options_.max_retreat_mps, retreat_mps));

@@ -1,6 +1,6 @@
 # Safety: collision avoidance from the raw laser scan and the range sensors, and the failsafes.
 add_library(kestrel_agent_safety safety/collision_options.cc safety/range_ttc_filter.cc
-            safety/collision_guard.cc safety/failsafe.cc)
+            safety/collision_guard.cc safety/half_plane_projection.cc safety/failsafe.cc)
 target_include_directories(kestrel_agent_safety PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(kestrel_agent_safety PUBLIC kestrel_protocol Eigen3::Eigen)
 
