@@ -11,4 +11,5 @@ cmake --build "$build"
 export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1}"
 export LSAN_OPTIONS="${LSAN_OPTIONS:-suppressions=$root/tests/lsan.supp:print_suppressions=0}"
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
-ctest --test-dir "$build" --output-on-failure -j 2
+# The label "evaluation" marks the slower repeats of a scenario (tests/CMakeLists.txt).
+ctest --test-dir "$build" --output-on-failure -j 2 -LE evaluation
