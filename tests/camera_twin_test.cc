@@ -172,7 +172,7 @@ TEST_F(CameraTwinTest, SelectedAoiComesBackAsTrackedStabilizedDetailsAndIsRecord
   EXPECT_EQ(ocu_->details_received(), 0u);
 
   // The end wall at the image centre: selected, then tracked in colour at full resolution.
-  const CommandAck selected = Camera(Select(215, 150, 265, 190));
+  const CommandAck selected = Camera(Select(210, 120, 270, 220));
   ASSERT_EQ(selected.result, AckResult::kAccepted) << selected.reason;
   ASSERT_TRUE(RunUntil(10.0, [&] { return ocu_->details_received() >= 3; }))
       << "details received: " << ocu_->details_received() << "; " << Diagnose();
@@ -181,11 +181,12 @@ TEST_F(CameraTwinTest, SelectedAoiComesBackAsTrackedStabilizedDetailsAndIsRecord
   EXPECT_EQ(detail.channels, 3);
   EXPECT_EQ(detail.binning[0], 1);
   EXPECT_EQ(detail.object_id, 1u);
-  // The 600 × 480 AOI less the stabilizer's 40 px border.
+  // The paper's 600 × 480 AOI less its 40 px border b; read with the object lock's 64 px margin
+  // on every side, which the crop takes off again.
   EXPECT_EQ(detail.width_px, 520);
   EXPECT_EQ(detail.height_px, 400);
-  EXPECT_EQ(detail.aoi_px[2], 600);
-  EXPECT_EQ(detail.aoi_px[3], 480);
+  EXPECT_EQ(detail.aoi_px[2], 600 + 128);
+  EXPECT_EQ(detail.aoi_px[3], 480 + 128);
   ASSERT_TRUE(ocu_->camera());
   const protocol::CameraStatus& status = *ocu_->camera();
   EXPECT_EQ(status.connected, 1);
@@ -219,7 +220,7 @@ TEST_F(CameraTwinTest, SelectedAoiComesBackAsTrackedStabilizedDetailsAndIsRecord
   for (const agent::camera::RecordedFrame& r : *records) {
     EXPECT_TRUE(std::filesystem::exists(sessions[0] / r.image_file)) << r.image_file;
     EXPECT_EQ(r.metadata.object_id, 1u);
-    EXPECT_EQ(r.metadata.width_px, 600);  // the detail as the camera took it, not cropped
+    EXPECT_EQ(r.metadata.width_px, 728);  // the detail as the camera read it, not cropped
     EXPECT_TRUE(r.metadata.pose_valid);
   }
 
@@ -234,6 +235,18 @@ TEST_F(CameraTwinTest, SelectedAoiComesBackAsTrackedStabilizedDetailsAndIsRecord
 // it, on its own SLAM estimate; in every detail frame the target's true projection (the twin's
 // camera pose at the frame's capture) must lie inside the detail AOI, and the worst distance from
 // the AOI's centre is reported (docs/camera.md: 10 mm of d_thresh alone is 32 px at 1.5 m).
+// Root mean square and worst of a series of errors.
+struct RunningError {
+  double sum2 = 0, worst = 0;
+  int count = 0;
+  void Add(double e) {
+    sum2 += e * e;
+    worst = std::max(worst, e);
+    ++count;
+  }
+  double Rms() const { return count > 0 ? std::sqrt(sum2 / count) : 0.0; }
+};
+
 class CameraOrbitTest : public CameraTwinTest {
  protected:
   std::string World() const override { return "room"; }
@@ -284,7 +297,13 @@ TEST_F(CameraOrbitTest, ATargetSelectedOnceStaysInTheDetailAroundA90DegreeArc) {
   ASSERT_TRUE(agent_->camera()->aoi_target());
   const Eigen::Vector3d target_world = agent_->camera()->aoi_target()->center_world_m;
   EXPECT_LT(std::abs(target_world.y() - kTarget.y()), 0.1) << "O_w is not on the south wall";
-  double worst_px = 0, sum2_px = 0;
+  // The spot of wall that is the object: in the first detail after the selection, what the true
+  // camera sees where the agent's estimate projects O_w (the agent then holds that spot by the
+  // image). Every later detail is scored by where that spot appears in it (the stabilized image
+  // the OCU shows) against its centre; and, for comparison, by where O_w projects with the true
+  // pose against the AOI's centre on the sensor (the pose-only tracking of the paper).
+  std::optional<Eigen::Vector3d> spot_world;
+  RunningError in_image, aoi_on_sensor;
   int scored = 0, outside = 0;
   uint64_t last_frame = 0;
   auto score = [&] {
@@ -293,17 +312,45 @@ TEST_F(CameraOrbitTest, ATargetSelectedOnceStaysInTheDetailAroundA90DegreeArc) {
     last_frame = d.frame_id;
     const std::optional<Eigen::Isometry3d> world_T_camera = true_camera(d.capture_time_us);
     if (!world_T_camera) return;
-    const Eigen::Vector2d centre(d.aoi_px[0] + (d.aoi_px[2] - 1) / 2.0,
-                                 d.aoi_px[1] + (d.aoi_px[3] - 1) / 2.0);
-    const std::optional<Eigen::Vector2d> px = sensor.ProjectWorld(*world_T_camera, target_world);
+    // output(u) = input(u + border - shift), input = the AOI's readout.
+    const Eigen::Vector2d border((d.aoi_px[2] - d.width_px) / 2.0,
+                                 (d.aoi_px[3] - d.height_px) / 2.0);
+    const Eigen::Vector2d shift(d.stabilization_shift_px[0], d.stabilization_shift_px[1]);
+    const Eigen::Vector2d offset(d.aoi_px[0], d.aoi_px[1]);
+    const Eigen::Vector2d output_centre((d.width_px - 1) / 2.0, (d.height_px - 1) / 2.0);
+    if (!spot_world) {
+      // Where the agent's own estimate of the camera put O_w in this detail.
+      ASSERT_TRUE(d.pose_valid);
+      Eigen::Isometry3d estimated = Eigen::Isometry3d::Identity();
+      estimated.translation() =
+          Eigen::Vector3d(d.camera_position_m[0], d.camera_position_m[1], d.camera_position_m[2]);
+      estimated.linear() =
+          Eigen::Quaterniond(d.camera_orientation_wxyz[0], d.camera_orientation_wxyz[1],
+                             d.camera_orientation_wxyz[2], d.camera_orientation_wxyz[3])
+              .normalized()
+              .toRotationMatrix();
+      const std::optional<Eigen::Vector2d> sensor_px = sensor.ProjectWorld(estimated, target_world);
+      ASSERT_TRUE(sensor_px);
+      const Eigen::Vector3d ray = world_T_camera->linear() * sensor.Ray(*sensor_px);
+      const std::optional<agent::sim::SurfaceHit> hit =
+          agent_->twin().world().CastRay(world_T_camera->translation(), ray, 10.0);
+      ASSERT_TRUE(hit) << "the first detail's centre sees no wall";
+      spot_world = hit->point_world;
+      return;
+    }
     ++scored;
-    if (!px || std::abs(px->x() - centre.x()) > d.aoi_px[2] / 2.0 ||
-        std::abs(px->y() - centre.y()) > d.aoi_px[3] / 2.0) {
+    const std::optional<Eigen::Vector2d> spot = sensor.ProjectWorld(*world_T_camera, *spot_world);
+    const Eigen::Vector2d size(d.width_px, d.height_px);
+    if (!spot ||
+        ((*spot - offset - border + shift - output_centre).cwiseAbs().array() > size.array() / 2)
+            .any()) {
       ++outside;
       return;
     }
-    worst_px = std::max(worst_px, (*px - centre).norm());
-    sum2_px += (*px - centre).squaredNorm();
+    in_image.Add((*spot - offset - border + shift - output_centre).norm());
+    if (const std::optional<Eigen::Vector2d> o = sensor.ProjectWorld(*world_T_camera, target_world))
+      aoi_on_sensor.Add(
+          (*o - offset - Eigen::Vector2d((d.aoi_px[2] - 1) / 2.0, (d.aoi_px[3] - 1) / 2.0)).norm());
   };
 
   // The arc at about 0.2 m/s: a virtual point moved along it, the heading on the target.
@@ -328,15 +375,17 @@ TEST_F(CameraOrbitTest, ATargetSelectedOnceStaysInTheDetailAroundA90DegreeArc) {
   const auto& arrived = agent_->twin().truth();
   EXPECT_LT((arrived.position_world - ArcPoint(kHalfArc)).head<2>().norm(), 0.3)
       << "the vehicle did not fly the arc";
-  const double rms_px = scored > outside ? std::sqrt(sum2_px / (scored - outside)) : 0.0;
-  RecordProperty("worst_target_error_px", std::to_string(worst_px));
-  RecordProperty("rms_target_error_px", std::to_string(rms_px));
+  RecordProperty("worst_target_error_px", std::to_string(in_image.worst));
+  RecordProperty("rms_target_error_px", std::to_string(in_image.Rms()));
   std::printf(
-      "orbit: %d details scored, %d with the target outside the AOI, %.1f px RMS and "
-      "%.1f px worst from the AOI centre\n",
-      scored, outside, rms_px, worst_px);
+      "orbit: %d details scored, %d with the spot outside the image; the spot %.1f px RMS and "
+      "%.1f px worst from the stabilized detail's centre (O_w %.1f px RMS, %.1f px worst from "
+      "the AOI's centre on the sensor)\n",
+      scored, outside, in_image.Rms(), in_image.worst, aoi_on_sensor.Rms(), aoi_on_sensor.worst);
   EXPECT_GE(scored, 5) << Diagnose();  // about one a second; fewer on a loaded machine
   EXPECT_EQ(outside, 0);
+  // The target: within 10 px of the detail's centre all around the arc.
+  EXPECT_LE(in_image.worst, 10.0);
   EXPECT_EQ(agent_->twin().dynamics().contacts().size(), 0u);
 }
 

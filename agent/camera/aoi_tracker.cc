@@ -59,6 +59,10 @@ std::string ValidateAoiTrackerOptions(const AoiTrackerOptions& o) {
   if (!(o.zoom_margin > 0 && std::isfinite(o.zoom_margin))) {
     return "zoom_margin " + std::to_string(o.zoom_margin) + " must be positive and finite";
   }
+  if (o.read_margin_px < 0 || o.read_margin_px % o.aoi_step_px != 0) {
+    return "read_margin_px " + std::to_string(o.read_margin_px) +
+           " must be a non-negative multiple of aoi_step_px " + std::to_string(o.aoi_step_px);
+  }
   if (!(o.min_depth_m > 0 && std::isfinite(o.min_depth_m))) {
     return "min_depth_m " + std::to_string(o.min_depth_m) + " must be positive and finite";
   }
@@ -105,9 +109,21 @@ std::string AoiTracker::SetTarget(const AoiTarget& target) {
 void AoiTracker::ClearTarget() {
   target_.reset();
   placed_target_camera_m_.reset();
+  correction_px_.reset();
   const Time time = status_.time;
   status_ = AoiTrackStatus{};
   status_.time = time;
+}
+
+void AoiTracker::SetImageCorrection(const std::optional<Eigen::Vector2d>& correction_px) {
+  correction_px_ = correction_px && correction_px->allFinite() ? correction_px : std::nullopt;
+}
+
+std::optional<Eigen::Vector2d> AoiTracker::Project(const Eigen::Isometry3d& world_T_camera) const {
+  if (!target_ || !CheckRigidTransform(world_T_camera).empty()) return std::nullopt;
+  const Eigen::Vector3d target_camera_m = world_T_camera.inverse() * target_->center_world_m;
+  if (target_camera_m.z() < options_.min_depth_m) return std::nullopt;
+  return camera_.Project(target_camera_m);
 }
 
 geometry::SensorReadout AoiTracker::AoiAt(const Eigen::Vector2d& center_px, double depth_m) const {
@@ -125,12 +141,15 @@ geometry::SensorReadout AoiTracker::AoiAt(const Eigen::Vector2d& center_px, doub
     aoi.height_px = StepSize(options_.zoom_margin * target_->height_m * k.fy_px / depth_m, step,
                              std::min(options_.min_detail_height_px, max_h), max_h);
   }
+  aoi.width_px = std::min(aoi.width_px + 2 * options_.read_margin_px, k.width_px / step * step);
+  aoi.height_px = std::min(aoi.height_px + 2 * options_.read_margin_px, k.height_px / step * step);
   aoi.offset_x_px = StepOffset(center_px.x(), aoi.width_px, k.width_px, step);
   aoi.offset_y_px = StepOffset(center_px.y(), aoi.height_px, k.height_px, step);
   return aoi;
 }
 
-const AoiTrackStatus& AoiTracker::Update(const Eigen::Isometry3d& world_T_camera, Time now) {
+const AoiTrackStatus& AoiTracker::Update(const Eigen::Isometry3d& world_T_camera, Time now,
+                                         bool place_anyway) {
   if (const std::string e = CheckRigidTransform(world_T_camera); !e.empty()) {
     ++counters_.rejected_poses;
     counters_.last_error = "AOI tracker ignored a pose: " + e;
@@ -162,19 +181,32 @@ const AoiTrackStatus& AoiTracker::Update(const Eigen::Isometry3d& world_T_camera
     if (status_.state != AoiTrackState::kOutOfView) ++counters_.out_of_view;
     status_.state = AoiTrackState::kOutOfView;
     status_.moved_m = 0;
-    // Coming back places the AOI anew, however little the object moved meanwhile.
+    // Coming back places the AOI anew, however little the object moved meanwhile; the image
+    // no longer shows it, so its correction is gone.
     placed_target_camera_m_.reset();
+    correction_px_.reset();
     return status_;
   }
 
   status_.state = AoiTrackState::kTracking;
-  status_.moved_m =
-      placed_target_camera_m_ ? (target_camera_m - *placed_target_camera_m_).norm() : 0.0;
+  const Eigen::Vector2d correction = correction_px_.value_or(Eigen::Vector2d::Zero());
+  status_.image_correction_px = correction;
+  if (placed_target_camera_m_) {
+    // A change of the correction by c px is the object seen c px elsewhere: c × depth / f sideways.
+    const geometry::PinholeIntrinsics& k = camera_.intrinsics();
+    const Eigen::Vector2d dc = correction - placed_correction_px_;
+    const Eigen::Vector3d seen_moved(dc.x() * target_camera_m.z() / k.fx_px,
+                                     dc.y() * target_camera_m.z() / k.fy_px, 0);
+    status_.moved_m = (target_camera_m - *placed_target_camera_m_ + seen_moved).norm();
+  } else {
+    status_.moved_m = 0;
+  }
   // The paper updates the AOI only beyond d_thresh, to save bandwidth and reduce jitter.
-  if (!placed_target_camera_m_ || status_.moved_m > options_.move_threshold_m) {
-    status_.aoi = AoiAt(*status_.target_sensor_px, target_camera_m.z());
+  if (!placed_target_camera_m_ || status_.moved_m > options_.move_threshold_m || place_anyway) {
+    status_.aoi = AoiAt(*status_.target_sensor_px + correction, target_camera_m.z());
     status_.aoi_placed = true;
     placed_target_camera_m_ = target_camera_m;
+    placed_correction_px_ = correction;
     ++counters_.placements;
   }
   return status_;

@@ -34,6 +34,11 @@ struct AoiTrackerOptions {
   int min_detail_height_px = 128;
   int max_detail_width_px = 1920;
   int max_detail_height_px = 1536;
+  // The AOI is read this much larger on every side than the size above (sensor px, a multiple of
+  // aoi_step_px), clamped to the sensor: room for the stabilized crop to centre the object when
+  // the pose's error changed since the AOI was placed
+  // (CameraPipelineOptions::object_lock_margin_px).
+  int read_margin_px = 0;
   // AOI offsets and sizes are multiples of this (2 keeps the Bayer phase of colour detail images).
   int aoi_step_px = 2;
   // The object counts as behind the camera when nearer than this along the camera's axis.
@@ -60,8 +65,9 @@ struct AoiTrackStatus {
   geometry::SensorReadout aoi{0, 0, 0, 0, 1, 1};
   bool aoi_placed = false;  // this pose placed the AOI (moved beyond d_thresh, or (re)acquired)
   std::optional<Eigen::Vector2d> target_sensor_px;  // o_c, when the object is in front
-  double distance_m = 0;                            // |O_c|, camera centre to object
-  double depth_m = 0;                               // O_c along the camera's axis
+  Eigen::Vector2d image_correction_px = Eigen::Vector2d::Zero();  // added to o_c for the AOI
+  double distance_m = 0;                                          // |O_c|, camera centre to object
+  double depth_m = 0;                                             // O_c along the camera's axis
   double moved_m = 0;  // the object's displacement since the AOI was placed (see options)
   std::string out_of_view_reason;  // "behind the camera" or "off the sensor" when out of view
 };
@@ -88,11 +94,25 @@ class AoiTracker {
   // Stops tracking: the state becomes none.
   void ClearTarget();
 
+  // The object's sensor position as the detail image shows it, minus o_c (DetailTargetLock): the
+  // pose's error at the object. The AOI is centred on o_c plus it, and a change of it counts
+  // toward d_thresh like the object's motion (as a sideways displacement at its depth). Cleared by
+  // SetTarget, ClearTarget and the object leaving the view; a non-finite value clears it.
+  void SetImageCorrection(const std::optional<Eigen::Vector2d>& correction_px);
+  const std::optional<Eigen::Vector2d>& image_correction_px() const { return correction_px_; }
+
+  // Returns o_c (equation 4) for the camera at world_T_camera, or nothing without an object in
+  // front of the camera.
+  std::optional<Eigen::Vector2d> Project(const Eigen::Isometry3d& world_T_camera) const;
+
   // Projects the target with the camera at world_T_camera (the SLAM's estimate at time now),
   // moves the AOI when the target moved more than d_thresh since its last placement or came back
   // into view, and returns the status; a pose that is not a rigid transform is counted and
   // ignored (the status stays as it was).
-  const AoiTrackStatus& Update(const Eigen::Isometry3d& world_T_camera, Time now);
+  // place_anyway places the AOI however little the object moved: the camera is about to switch
+  // to the detail anyway (interleaving), so a new AOI costs nothing then.
+  const AoiTrackStatus& Update(const Eigen::Isometry3d& world_T_camera, Time now,
+                               bool place_anyway = false);
 
   // Returns the status of the latest accepted pose (or of SetTarget / ClearTarget since).
   const AoiTrackStatus& status() const { return status_; }
@@ -113,6 +133,8 @@ class AoiTracker {
   std::optional<AoiTarget> target_;
   // O_c when the AOI was last placed; none until placed, and cleared when the object leaves view.
   std::optional<Eigen::Vector3d> placed_target_camera_m_;
+  std::optional<Eigen::Vector2d> correction_px_;
+  Eigen::Vector2d placed_correction_px_ = Eigen::Vector2d::Zero();
   AoiTrackStatus status_;
   AoiTrackerCounters counters_;
 };

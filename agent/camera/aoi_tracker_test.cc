@@ -292,6 +292,38 @@ TEST(AoiTrackerTest, TheAoiHoldsWhileTheObjectMovesLessThanTheThreshold) {
   EXPECT_EQ(tracker.counters().placements, 3u);
 }
 
+// The image's correction (DetailTargetLock) moves the AOI's centre off o_c by itself, and its
+// change counts toward d_thresh as a sideways displacement of the object at its depth.
+TEST(AoiTrackerTest, TheImageCorrectionCentresTheAoiAndCountsTowardTheThreshold) {
+  const Facing f;
+  AoiTracker tracker(AoiTrackerOptions{}, Ui1490());
+  ASSERT_EQ(tracker.SetTarget({f.target_world_m, 0.3, 0.2}), "");
+  const AoiTrackStatus first = tracker.Update(f.world_T_camera, Seconds(0));
+  ASSERT_TRUE(first.aoi_placed);
+  EXPECT_EQ(tracker.Project(f.world_T_camera), first.target_sensor_px);
+  // 20 px is 20 × 1.5 m / 4790 px = 6.3 mm: the AOI holds; 40 px (12.5 mm) moves it by 40 px.
+  tracker.SetImageCorrection(Eigen::Vector2d(20, 0));
+  const AoiTrackStatus held = tracker.Update(f.world_T_camera, Seconds(1));
+  EXPECT_FALSE(held.aoi_placed);
+  EXPECT_NEAR(held.moved_m, 20 * 1.5 / Ui1490().fx_px, 1e-9);
+  tracker.SetImageCorrection(Eigen::Vector2d(0, -40));
+  const AoiTrackStatus moved = tracker.Update(f.world_T_camera, Seconds(2));
+  ASSERT_TRUE(moved.aoi_placed);
+  EXPECT_EQ(moved.image_correction_px, Eigen::Vector2d(0, -40));
+  EXPECT_EQ(moved.target_sensor_px, first.target_sensor_px);  // o_c itself is the pose's
+  EXPECT_LE((Center(moved.aoi) - (*moved.target_sensor_px + Eigen::Vector2d(0, -40))).norm(),
+            kStepPx);
+  // A correction cancelling a camera motion holds the AOI: the image says the object stayed put.
+  tracker.SetImageCorrection(Eigen::Vector2d(0.011 * Ui1490().fx_px / 1.5, -40));
+  EXPECT_FALSE(tracker.Update(Moved(f.world_T_camera, {0.011, 0, 0}), Seconds(3)).aoi_placed);
+  // Out of view clears it; so does a non-finite value.
+  tracker.Update(Moved(f.world_T_camera, {0, 0, 0}, 30 * kDeg), Seconds(4));
+  EXPECT_FALSE(tracker.image_correction_px());
+  tracker.SetImageCorrection(Eigen::Vector2d(std::nan(""), 0));
+  EXPECT_FALSE(tracker.image_correction_px());
+  EXPECT_FALSE(tracker.Project(Moved(f.world_T_camera, {0, 0, 0}, kPi)));  // behind
+}
+
 TEST(AoiTrackerTest, ReportsOutOfViewAndPicksTheObjectUpAgain) {
   const Facing f;
   AoiTracker tracker(AoiTrackerOptions{}, Ui1490());

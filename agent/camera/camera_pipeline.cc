@@ -79,6 +79,12 @@ std::string ValidateCameraPipelineOptions(const CameraPipelineOptions& o) {
         CheckOverviewGeometry(o.overview, o.sensor.width_px, o.sensor.height_px)}) {
     if (!e.empty()) return e;
   }
+  if (const std::string e = ValidateDetailTargetLockOptions(o.target_lock); !e.empty()) return e;
+  if (o.object_lock_margin_px < 0 || o.object_lock_margin_px % o.tracker.aoi_step_px != 0) {
+    return "camera.object_lock_margin_px " + std::to_string(o.object_lock_margin_px) +
+           " must be a non-negative multiple of the AOI step " +
+           std::to_string(o.tracker.aoi_step_px);
+  }
   if (!(o.grab_timeout_s > 0)) return "camera.grab_timeout_s must be positive";
   if (!(o.pose_max_age_s > 0)) return "camera.pose_max_age_s must be positive";
   if (o.overview.readout != OverviewReadout()) {
@@ -89,17 +95,35 @@ std::string ValidateCameraPipelineOptions(const CameraPipelineOptions& o) {
 
 CameraPipelineOptions::CameraPipelineOptions() { overview.readout = OverviewReadout(); }
 
+namespace {
+
+// The tracker reads, and the stabilizer crops, the object lock's margin on top of their own.
+AoiTrackerOptions TrackerWithMargin(const CameraPipelineOptions& o) {
+  AoiTrackerOptions t = o.tracker;
+  t.read_margin_px += o.object_lock_margin_px;
+  return t;
+}
+
+NccStabilizerOptions StabilizerWithMargin(const CameraPipelineOptions& o) {
+  NccStabilizerOptions s = o.stabilizer;
+  s.border_px += o.object_lock_margin_px;
+  return s;
+}
+
+}  // namespace
+
 CameraPipeline::CameraPipeline(const CameraPipelineOptions& options,
                                std::unique_ptr<CameraDevice> device)
     : options_(Validated(options)),
       device_(std::move(device)),
-      stabilizer_(options.stabilizer),
+      stabilizer_(StabilizerWithMargin(options_)),
+      target_lock_(options.target_lock),
       encoder_(options.encoder),
       interleave_options_(options.interleave),
       scheduler_(std::make_unique<InterleaveScheduler>(options.interleave)),
       selector_(options.selector),
-      tracker_options_(options.tracker),
-      tracker_(std::make_unique<AoiTracker>(options.tracker, options.sensor)),
+      tracker_options_(TrackerWithMargin(options_)),
+      tracker_(std::make_unique<AoiTracker>(tracker_options_, options.sensor)),
       streamer_(options.streamer),
       recorder_(options.recorder) {
   if (!device_) throw std::invalid_argument("camera pipeline: no camera device");
@@ -158,13 +182,15 @@ std::string CameraPipeline::RebuildSchedulerLocked(const InterleaveOptions& opti
   return "";
 }
 
-void CameraPipeline::TrackLocked() {
+void CameraPipeline::TrackLocked(bool place_anyway) {
   if (!tracker_->target() || poses_.empty() || !poses_.back().valid) return;
-  const AoiTrackStatus& s = tracker_->Update(poses_.back().world_T_camera, poses_.back().time);
+  const AoiTrackStatus& s =
+      tracker_->Update(poses_.back().world_T_camera, poses_.back().time, place_anyway);
   if (s.state != last_track_state_) {
     if (s.state == AoiTrackState::kOutOfView) {
       AddEventLocked(protocol::Severity::kWarning, "AOI out of view: " + s.out_of_view_reason);
       scheduler_->ClearDetailAoi();
+      reset_target_lock_ = true;
     } else if (s.state == AoiTrackState::kTracking &&
                last_track_state_ == AoiTrackState::kOutOfView) {
       AddEventLocked(protocol::Severity::kInfo, "AOI back in view");
@@ -172,12 +198,9 @@ void CameraPipeline::TrackLocked() {
     last_track_state_ = s.state;
   }
   if (s.state == AoiTrackState::kTracking && (s.aoi_placed || !scheduler_->detail_aoi())) {
+    // No restart for the stabilizer: ProcessFrame tells it how far the AOI moved.
     const std::string e = scheduler_->SetDetailAoi(s.aoi);
-    if (!e.empty()) {
-      counters_.last_error = "detail AOI: " + e;
-    } else {
-      reset_stabilizer_ = true;  // another crop of the sensor: nothing to correlate with
-    }
+    if (!e.empty()) counters_.last_error = "detail AOI: " + e;
   }
 }
 
@@ -201,12 +224,14 @@ std::string CameraPipeline::Execute(const protocol::CameraCommand& c, Time now) 
       if (!e.empty()) return what + " refused: " + e;
       object_id_ = ++counters_.objects_selected;
       last_track_state_ = AoiTrackState::kNone;
+      reset_stabilizer_ = reset_target_lock_ = true;
       scheduler_->ClearDetailAoi();
       TrackLocked();
       return "";
     }
     case protocol::CameraCommandType::kClearAoi:
       tracker_->ClearTarget();
+      reset_stabilizer_ = reset_target_lock_ = true;
       scheduler_->ClearDetailAoi();
       object_id_ = 0;
       last_track_state_ = AoiTrackState::kNone;
@@ -219,9 +244,11 @@ std::string CameraPipeline::Execute(const protocol::CameraCommand& c, Time now) 
       if (!e.empty()) return what + " refused: " + e;
       std::optional<AoiTarget> target = tracker_->target();
       tracker_options_ = o;
+      const std::optional<Eigen::Vector2d> correction = tracker_->image_correction_px();
       tracker_ = std::make_unique<AoiTracker>(o, options_.sensor);
       if (target) {
         tracker_->SetTarget(*target);
+        tracker_->SetImageCorrection(correction);
         last_track_state_ = AoiTrackState::kNone;
         scheduler_->ClearDetailAoi();
         TrackLocked();
@@ -278,6 +305,10 @@ void CameraPipeline::Run() {
     Time now{};
     {
       std::lock_guard<std::mutex> lock(mu_);
+      switch_due = scheduler_->SwitchDue();
+      // Switching to the detail reconfigures the camera anyway: the AOI from the latest pose then
+      // costs nothing, where d_thresh would keep one placed up to a detail period ago.
+      if (switch_due && scheduler_->NextMode() == FrameMode::kDetail) TrackLocked(true);
       next = scheduler_->NextSettings();
       switch_due = scheduler_->SwitchDue();
       now = now_;
@@ -316,6 +347,8 @@ void CameraPipeline::ProcessFrame(CameraFrame frame) {
   FrameVerdict verdict;
   FrameMetadata metadata;
   bool reset_stabilizer = false;
+  bool reset_target_lock = false;
+  std::optional<Eigen::Vector2d> object_px;  // o_c at the frame's capture pose
   {
     std::lock_guard<std::mutex> lock(mu_);
     verdict = scheduler_->OnFrameArrived(frame.settings, now_);
@@ -330,12 +363,16 @@ void CameraPipeline::ProcessFrame(CameraFrame frame) {
     if (const std::optional<PoseSample> pose = PoseAtLocked(frame.capture_time);
         pose && pose->valid) {
       metadata.SetWorldTCamera(pose->world_T_camera);
+      if (verdict.mode == FrameMode::kDetail) object_px = tracker_->Project(pose->world_T_camera);
     } else {
       ++counters_.frames_without_pose;
     }
     metadata.object_id = verdict.mode == FrameMode::kDetail ? object_id_ : 0;
-    reset_stabilizer = reset_stabilizer_;
-    reset_stabilizer_ = false;
+    if (verdict.mode == FrameMode::kDetail) {
+      reset_stabilizer = reset_stabilizer_;
+      reset_target_lock = reset_target_lock_;
+      reset_stabilizer_ = reset_target_lock_ = false;
+    }
   }
 
   Image image;
@@ -343,8 +380,28 @@ void CameraPipeline::ProcessFrame(CameraFrame frame) {
                                                          : MakeOverviewImage(frame, &image);
   Image archive;  // the detail as the camera took it, for the lossless record
   if (error.empty() && verdict.mode == FrameMode::kDetail) {
+    if (reset_target_lock) target_lock_.Reset();
     if (reset_stabilizer) stabilizer_.Reset();
-    StabilizedFrame stabilized = stabilizer_.Stabilize(image);
+    const geometry::SensorReadout& aoi = frame.settings.readout;
+    const TargetLocation where = target_lock_.Locate(image, aoi, object_px);
+    StabilizationHint hint;
+    if (previous_detail_aoi_ && previous_detail_aoi_->width_px == aoi.width_px &&
+        previous_detail_aoi_->height_px == aoi.height_px) {
+      // cur(y) ≈ prev(y + r): a sensor point at image y now was at y + (offset now - then).
+      hint.expected_motion_x_px = aoi.offset_x_px - previous_detail_aoi_->offset_x_px;
+      hint.expected_motion_y_px = aoi.offset_y_px - previous_detail_aoi_->offset_y_px;
+    }
+    previous_detail_aoi_ = aoi;
+    if (where.object_px) {
+      // output(u) = input(u + border - shift): the object on the output's centre. Found in the
+      // image, the frame is placed there; predicted only, that is where a restart puts it.
+      hint.restart_shift_x_px = (aoi.width_px - 1) / 2.0 - where.object_px->x();
+      hint.restart_shift_y_px = (aoi.height_px - 1) / 2.0 - where.object_px->y();
+      hint.located = where.matched;
+    }
+    StabilizedFrame stabilized;
+    stabilizer_.Stabilize(image, hint, &stabilized);
+    if (stabilized.ok() && stabilized.located) stabilized.score = where.score;
     if (!stabilized.ok()) {
       error = "stabilization: " + stabilized.error;
     } else {
@@ -370,6 +427,9 @@ void CameraPipeline::ProcessFrame(CameraFrame frame) {
     counters_.last_error = std::string(FrameModeName(verdict.mode)) + " frame: " + error;
     return;
   }
+  // The image's word on where the object is, unless another object was selected meanwhile.
+  if (verdict.mode == FrameMode::kDetail && metadata.object_id == object_id_ && !reset_target_lock_)
+    tracker_->SetImageCorrection(target_lock_.correction_px());
   scheduler_->OnFrameEncoded(frame.settings, encoded->jpeg.size(), now_);
   ++(verdict.mode == FrameMode::kDetail ? counters_.details : counters_.overviews);
   streamer_.Offer(std::move(*encoded), now_);

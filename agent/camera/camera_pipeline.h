@@ -26,6 +26,7 @@
 #include "agent/camera/aoi_tracker.h"
 #include "agent/camera/camera_device.h"
 #include "agent/camera/detail_recorder.h"
+#include "agent/camera/detail_target_lock.h"
 #include "agent/camera/frame_encoder.h"
 #include "agent/camera/frame_streamer.h"
 #include "agent/camera/interleave_scheduler.h"
@@ -44,6 +45,13 @@ struct CameraPipelineOptions {
   AoiSelectorOptions selector;
   AoiTrackerOptions tracker;
   NccStabilizerOptions stabilizer;
+  DetailTargetLockOptions target_lock;
+  // The detail AOI is read this much larger on every side than tracker's detail size, and the
+  // stabilized image cropped by this much more than the stabilizer's border b: the output stays
+  // the paper's (600 - 2b) × (480 - 2b), and the crop can centre the object when the pose's error
+  // changed by up to b + margin since the AOI was placed (in the twin, up to about 85 px between
+  // details a second apart).
+  int object_lock_margin_px = 64;
   FrameEncoderOptions encoder;
   FrameStreamerOptions streamer;
   DetailRecorderOptions recorder;      // archive_dir: where recording sessions go
@@ -117,16 +125,19 @@ class CameraPipeline {
   void ProcessFrame(CameraFrame frame);
   // The published pose nearest to time within pose_max_age_s; nothing when none (mu_ held).
   std::optional<PoseSample> PoseAtLocked(Time time) const;
-  // Moves the AOI with the latest pose and feeds it to the scheduler (mu_ held).
-  void TrackLocked();
+  // Moves the AOI with the latest pose (beyond d_thresh, or anyway) and feeds it to the
+  // scheduler (mu_ held).
+  void TrackLocked(bool place_anyway = false);
   void AddEventLocked(protocol::Severity severity, const std::string& text);
   // Makes a scheduler with the options, keeping the AOI and N (mu_ held).
   std::string RebuildSchedulerLocked(const InterleaveOptions& options);
 
   const CameraPipelineOptions options_;
-  std::unique_ptr<CameraDevice> device_;  // the camera thread's
-  NccStabilizer stabilizer_;              // the camera thread's
-  FrameEncoder encoder_;                  // stateless
+  std::unique_ptr<CameraDevice> device_;                        // the camera thread's
+  NccStabilizer stabilizer_;                                    // the camera thread's
+  DetailTargetLock target_lock_;                                // the camera thread's
+  std::optional<geometry::SensorReadout> previous_detail_aoi_;  // the camera thread's
+  FrameEncoder encoder_;                                        // stateless
 
   mutable std::mutex mu_;
   InterleaveOptions interleave_options_;
@@ -141,7 +152,8 @@ class CameraPipeline {
   Time now_{};
   uint32_t object_id_ = 0;  // of the selected object, 0 none
   AoiTrackState last_track_state_ = AoiTrackState::kNone;
-  bool reset_stabilizer_ = false;
+  bool reset_stabilizer_ = false;   // a new object: the next detail restarts
+  bool reset_target_lock_ = false;  // a new object, or it left the view: the lock is void
   std::deque<DeviceEvent> events_;
   CameraPipelineCounters counters_;
   CameraDeviceStats device_stats_;  // copied by the camera thread after each grab

@@ -33,7 +33,7 @@ int LevelSize(int size_px, int level) {
   return size_px;
 }
 
-// The best match of the new frame's template (cur inside margin) over the displacements
+// The best match of the new frame's template over the displacements
 // [lo, hi] per axis in prev: a displacement r means cur(y) ≈ prev(y + r).
 struct Match {
   int x = 0;  // displacement of the best match
@@ -53,13 +53,35 @@ void FindPeak(Match* match) {
   match->score = max_score;
 }
 
+// The template (a rectangle of the new frame) and the displacements [lo, hi] searched at one
+// pyramid level: every displacement keeps the template's match inside the predecessor.
+struct SearchWindow {
+  cv::Rect templ;
+  cv::Point lo;
+  cv::Point hi;
+};
+
+// The window for displacements within radius of expected on frames of size; false when the frames
+// overlap too little for a template of kMinTemplatePx per axis.
+bool WindowAt(cv::Size size, cv::Point expected, int radius, SearchWindow* window) {
+  window->lo = {expected.x - radius, expected.y - radius};
+  window->hi = {expected.x + radius, expected.y + radius};
+  // prev(y + r) must exist for every r in [lo, hi]: y in [-lo, size - 1 - hi].
+  const int x0 = std::max(0, -window->lo.x), x1 = std::min(size.width, size.width - window->hi.x);
+  const int y0 = std::max(0, -window->lo.y), y1 = std::min(size.height, size.height - window->hi.y);
+  window->templ = cv::Rect(x0, y0, std::max(0, x1 - x0), std::max(0, y1 - y0));
+  return window->templ.width >= kMinTemplatePx && window->templ.height >= kMinTemplatePx;
+}
+
 // The exhaustive search: cv::matchTemplate goes through the DFT, which pays off for many
 // displacements on a small (coarse) image.
-void SearchAll(const cv::Mat& prev, const cv::Mat& cur, int margin, Match* match) {
-  const cv::Rect templ_rect(margin, margin, cur.cols - 2 * margin, cur.rows - 2 * margin);
-  cv::matchTemplate(prev, cur(templ_rect), match->surface, cv::TM_CCOEFF_NORMED);
-  match->lo = {-margin, -margin};
-  match->hi = {margin, margin};
+void SearchAll(const cv::Mat& prev, const cv::Mat& cur, const SearchWindow& window, Match* match) {
+  const cv::Rect& t = window.templ;
+  const cv::Rect searched(t.x + window.lo.x, t.y + window.lo.y, t.width + window.hi.x - window.lo.x,
+                          t.height + window.hi.y - window.lo.y);
+  cv::matchTemplate(prev(searched), cur(t), match->surface, cv::TM_CCOEFF_NORMED);
+  match->lo = window.lo;
+  match->hi = window.hi;
   FindPeak(match);
 }
 
@@ -96,14 +118,14 @@ inline void AddRowSums(const uint8_t* t, const uint8_t* w, int n, uint64_t* sum_
 
 // The same score (TM_CCOEFF_NORMED) for a few displacements around an estimate, directly from the
 // sums: the DFT would cost about 10 ms for a 3x3 window at full resolution, this 0.3 ms.
-void SearchAround(const cv::Mat& prev, const cv::Mat& cur, int margin, cv::Point lo, cv::Point hi,
-                  Match* match) {
-  const int width = cur.cols - 2 * margin;
-  const int height = cur.rows - 2 * margin;
+void SearchAround(const cv::Mat& prev, const cv::Mat& cur, const cv::Rect& templ, cv::Point lo,
+                  cv::Point hi, Match* match) {
+  const int width = templ.width;
+  const int height = templ.height;
   const double n = static_cast<double>(width) * height;
   uint64_t sum_t = 0, sum_tt = 0, unused = 0;
   for (int y = 0; y < height; ++y) {
-    const uint8_t* t = cur.ptr<uint8_t>(margin + y) + margin;
+    const uint8_t* t = cur.ptr<uint8_t>(templ.y + y) + templ.x;
     AddRowSums(t, t, width, &sum_tt, &sum_t, &unused);
   }
   const double var_t = sum_tt - static_cast<double>(sum_t) * sum_t / n;  // n times the variance
@@ -112,8 +134,8 @@ void SearchAround(const cv::Mat& prev, const cv::Mat& cur, int margin, cv::Point
     for (int dx = lo.x; dx <= hi.x; ++dx) {
       uint64_t sum_tw = 0, sum_w = 0, sum_ww = 0;
       for (int y = 0; y < height; ++y) {
-        AddRowSums(cur.ptr<uint8_t>(margin + y) + margin,
-                   prev.ptr<uint8_t>(margin + dy + y) + margin + dx, width, &sum_tw, &sum_w,
+        AddRowSums(cur.ptr<uint8_t>(templ.y + y) + templ.x,
+                   prev.ptr<uint8_t>(templ.y + dy + y) + templ.x + dx, width, &sum_tw, &sum_w,
                    &sum_ww);
       }
       const double var_w = sum_ww - static_cast<double>(sum_w) * sum_w / n;
@@ -214,6 +236,11 @@ StabilizedFrame NccStabilizer::Stabilize(const Image& detail) {
 }
 
 void NccStabilizer::Stabilize(const Image& detail, StabilizedFrame* result) {
+  Stabilize(detail, StabilizationHint{}, result);
+}
+
+void NccStabilizer::Stabilize(const Image& detail, const StabilizationHint& hint,
+                              StabilizedFrame* result) {
   StabilizedFrame& out = *result;
   out.error.clear();
   out.shift_x_px = out.shift_y_px = 0;
@@ -221,6 +248,7 @@ void NccStabilizer::Stabilize(const Image& detail, StabilizedFrame* result) {
   out.score = std::numeric_limits<double>::quiet_NaN();
   out.reset = false;
   out.reset_reason = StabilizationReset::kNone;
+  out.located = false;
   const int levels = options_.pyramid_levels;
   const int border = options_.border_px;
   const int radius = options_.max_shift_px;
@@ -274,49 +302,68 @@ void NccStabilizer::Stabilize(const Image& detail, StabilizedFrame* result) {
   double score = kNoScore;
   double relative_x_px = 0;
   double relative_y_px = 0;
-  if (!s.have_previous) {
+  if (hint.located) {
+    // Placed below, where the caller found the content.
+  } else if (!s.have_previous) {
     reason = s.reset_requested ? StabilizationReset::kRequested : StabilizationReset::kFirstFrame;
   } else if (detail.width != s.previous_width || detail.height != s.previous_height ||
              detail.channels != s.previous_channels) {
     reason = StabilizationReset::kFormatChanged;
   } else {
-    const int coarse_radius = RadiusAtLevel(radius, levels);
+    const cv::Point expected(hint.expected_motion_x_px, hint.expected_motion_y_px);
+    // The expected displacement at a level, rounded like the level's coordinates.
+    auto expected_at = [&](int level) {
+      const double scale = 1.0 / (1 << level);
+      return cv::Point(static_cast<int>(std::lround(expected.x * scale)),
+                       static_cast<int>(std::lround(expected.y * scale)));
+    };
     const cv::Mat& coarse = s.current[levels];
-    const cv::Rect coarse_templ(coarse_radius, coarse_radius, coarse.cols - 2 * coarse_radius,
-                                coarse.rows - 2 * coarse_radius);
-    cv::Scalar mean, stddev;
-    cv::meanStdDev(coarse(coarse_templ), mean, stddev);
-    if (stddev[0] < options_.min_template_stddev) {
-      reason = StabilizationReset::kFeatureless;
+    SearchWindow window;
+    if (!WindowAt(coarse.size(), expected_at(levels), RadiusAtLevel(radius, levels), &window)) {
+      reason = StabilizationReset::kShiftOutOfRange;  // the AOI moved past the frames' overlap
     } else {
+      cv::Scalar mean, stddev;
+      cv::meanStdDev(coarse(window.templ), mean, stddev);
+      if (stddev[0] < options_.min_template_stddev) reason = StabilizationReset::kFeatureless;
+    }
+    bool searched = false;
+    if (reason == StabilizationReset::kNone) {
       Match& m = s.match;
-      SearchAll(s.previous[levels], coarse, coarse_radius, &m);
-      for (int l = levels - 1; l >= 0; --l) {
-        const int level_radius = RadiusAtLevel(radius, l);
+      SearchAll(s.previous[levels], coarse, window, &m);
+      searched = true;
+      for (int l = levels - 1; l >= 0 && searched; --l) {
+        if (!WindowAt(s.current[l].size(), expected_at(l), RadiusAtLevel(radius, l), &window)) {
+          searched = false;
+          break;
+        }
         // Doubling the coarser estimate can overshoot this level's range by the rounding pixels.
-        cv::Point center(std::clamp(2 * m.x, -level_radius, level_radius),
-                         std::clamp(2 * m.y, -level_radius, level_radius));
+        cv::Point center(std::clamp(2 * m.x, window.lo.x, window.hi.x),
+                         std::clamp(2 * m.y, window.lo.y, window.hi.y));
         for (int attempt = 0; attempt <= kMaxRecentrings; ++attempt) {
-          const cv::Point lo(std::max(center.x - options_.refine_radius_px, -level_radius),
-                             std::max(center.y - options_.refine_radius_px, -level_radius));
-          const cv::Point hi(std::min(center.x + options_.refine_radius_px, level_radius),
-                             std::min(center.y + options_.refine_radius_px, level_radius));
-          SearchAround(s.previous[l], s.current[l], level_radius, lo, hi, &m);
+          const cv::Point lo(std::max(center.x - options_.refine_radius_px, window.lo.x),
+                             std::max(center.y - options_.refine_radius_px, window.lo.y));
+          const cv::Point hi(std::min(center.x + options_.refine_radius_px, window.hi.x),
+                             std::min(center.y + options_.refine_radius_px, window.hi.y));
+          SearchAround(s.previous[l], s.current[l], window.templ, lo, hi, &m);
           // A peak on the window's edge inside the search range may not be the maximum.
           const bool edge_x =
-              (m.x == lo.x && lo.x > -level_radius) || (m.x == hi.x && hi.x < level_radius);
+              (m.x == lo.x && lo.x > window.lo.x) || (m.x == hi.x && hi.x < window.hi.x);
           const bool edge_y =
-              (m.y == lo.y && lo.y > -level_radius) || (m.y == hi.y && hi.y < level_radius);
+              (m.y == lo.y && lo.y > window.lo.y) || (m.y == hi.y && hi.y < window.hi.y);
           if (!edge_x && !edge_y) break;
           center = {m.x, m.y};
         }
       }
+      if (!searched) reason = StabilizationReset::kShiftOutOfRange;
+    }
+    if (searched) {
+      const Match& m = s.match;
       score = m.score;
       relative_x_px = m.x;
       relative_y_px = m.y;
       if (!(m.score > options_.match_threshold)) {
         reason = StabilizationReset::kLowScore;
-      } else if (std::abs(m.x) >= radius || std::abs(m.y) >= radius) {
+      } else if (std::abs(m.x - expected.x) >= radius || std::abs(m.y - expected.y) >= radius) {
         // At the search limit the true displacement may lie beyond it.
         reason = StabilizationReset::kShiftOutOfRange;
       } else if (options_.subpixel_peak) {
@@ -341,19 +388,27 @@ void NccStabilizer::Stabilize(const Image& detail, StabilizedFrame* result) {
   // its total shift p, so this frame aligns with it when shifted by p + r.
   double shift_x_px = 0;
   double shift_y_px = 0;
-  if (reason == StabilizationReset::kNone) {
+  if (reason == StabilizationReset::kNone && !hint.located) {
     shift_x_px = total_shift_x_px_ + relative_x_px;
     shift_y_px = total_shift_y_px_ + relative_y_px;
     if (std::abs(shift_x_px) > border || std::abs(shift_y_px) > border) {
       reason = StabilizationReset::kShiftOutOfRange;  // the crop could no longer hide it
-      shift_x_px = 0;
-      shift_y_px = 0;
     }
+  }
+  if (reason != StabilizationReset::kNone || hint.located) {
+    // A restart places the frame where the caller asks (the paper: as it is), inside the border;
+    // so does a frame the caller located.
+    shift_x_px = std::clamp(hint.restart_shift_x_px, -static_cast<double>(border),
+                            static_cast<double>(border));
+    shift_y_px = std::clamp(hint.restart_shift_y_px, -static_cast<double>(border),
+                            static_cast<double>(border));
+    if (!std::isfinite(shift_x_px) || !std::isfinite(shift_y_px)) shift_x_px = shift_y_px = 0;
   }
 
   out.score = score;
   out.reset = reason != StabilizationReset::kNone;
   out.reset_reason = reason;
+  out.located = hint.located;
   out.estimated_shift_x_px = shift_x_px;
   out.estimated_shift_y_px = shift_y_px;
   Image& image = out.image;

@@ -59,6 +59,25 @@ enum class StabilizationReset : uint8_t {
 };
 const char* StabilizationResetName(StabilizationReset reset);
 
+// What the caller knows about a frame before it is stabilized.
+struct StabilizationHint {
+  // The displacement r (cur(y) ≈ prev(y + r), input pixels) the predecessor's content is expected
+  // at: when the detail AOI moved on the sensor by d between the two frames, r = d. The search
+  // covers max_shift_px around it, so an AOI move continues the stabilization instead of
+  // restarting it; the total shift then includes the move, and the content stays put in the
+  // output.
+  int expected_motion_x_px = 0;
+  int expected_motion_y_px = 0;
+  // The shift a restart applies, clamped to the border: 0 (the paper) shows the frame as it is; a
+  // tracked object's offset from the frame's centre puts the object in the output's centre.
+  double restart_shift_x_px = 0;
+  double restart_shift_y_px = 0;
+  // The caller located the frame itself (DetailTargetLock found the object in it): no match is
+  // searched, the frame is placed at the restart shift, and it is the next frame's predecessor
+  // with that total shift. Not a restart.
+  bool located = false;
+};
+
 // One stabilized detail frame.
 struct StabilizedFrame {
   // Non-empty when the input was refused: then nothing else is set and the stabilizer's state is
@@ -67,10 +86,11 @@ struct StabilizedFrame {
   // The shifted frame, cropped by border_px on every side; same channel count as the input.
   Image image;
   // The shift applied, in input pixels: output(u) = input(u + border - shift), so +x moves the
-  // content right. Whole pixels under kNearestPixel; 0 after a reset.
+  // content right. Whole pixels under kNearestPixel; the hint's restart shift after a reset.
   double shift_x_px = 0;
   double shift_y_px = 0;
-  // The sub-pixel shift that would align the frame (what kBilinear applies); 0 after a reset.
+  // The sub-pixel shift that would align the frame (what kBilinear applies); the restart shift
+  // after a reset.
   double estimated_shift_x_px = 0;
   double estimated_shift_y_px = 0;
   // NCC (TM_CCOEFF_NORMED, -1..1) of the best full-resolution match against the predecessor; NaN
@@ -78,6 +98,7 @@ struct StabilizedFrame {
   double score = std::numeric_limits<double>::quiet_NaN();
   bool reset = false;
   StabilizationReset reset_reason = StabilizationReset::kNone;
+  bool located = false;  // placed where the hint said (StabilizationHint::located)
 
   // True when the input was accepted.
   bool ok() const { return error.empty(); }
@@ -114,6 +135,8 @@ class NccStabilizer {
 
   // Does the same into *result, reusing its image buffer (no allocation per frame in the loop).
   void Stabilize(const Image& detail, StabilizedFrame* result);
+  // Does the same with what the caller knows of the frame (an AOI move, a target to centre).
+  void Stabilize(const Image& detail, const StabilizationHint& hint, StabilizedFrame* result);
 
   // Forgets the predecessor, so the next frame restarts (call it when the AOI changes).
   void Reset();

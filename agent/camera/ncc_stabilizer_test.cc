@@ -464,6 +464,110 @@ TEST_F(NccStabilizerTest, AccumulatedShiftBeyondTheBorderRestarts) {
   EXPECT_NEAR(next.estimated_shift_x_px, 3.0, 0.5);
 }
 
+// The AOI tracker moved the detail AOI between two frames (by 30, -20 px on the sensor): told so,
+// the stabilizer searches around the move and keeps the content where it was in the output; not
+// told, a search of ±16 px misses it and restarts.
+TEST_F(NccStabilizerTest, AnAoiMoveItIsToldOfContinuesTheStabilization) {
+  NccStabilizerOptions options;
+  options.max_shift_px = 16;
+  View view;
+  view.origin_x_px = 600;
+  view.origin_y_px = 500;
+  View moved = view;
+  moved.origin_x_px += 30 + 3;  // the move and 3, 2 px of jitter
+  moved.origin_y_px += -20 + 2;
+  for (const bool told : {false, true}) {
+    std::mt19937 rng(12);
+    cv::theRNG().state = 12;
+    NccStabilizer stabilizer(options);
+    const Image first = Capture(canvas(), view, false, rng);
+    const StabilizedFrame a = stabilizer.Stabilize(first);
+    ASSERT_TRUE(a.ok()) << a.error;
+    const Image second = Capture(canvas(), moved, false, rng);
+    StabilizationHint hint;
+    if (told) {
+      hint.expected_motion_x_px = 30;
+      hint.expected_motion_y_px = -20;
+    }
+    StabilizedFrame b;
+    stabilizer.Stabilize(second, hint, &b);
+    ASSERT_TRUE(b.ok()) << b.error;
+    if (!told) {
+      EXPECT_TRUE(b.reset) << "a ±16 px search found a 33 px motion";
+      continue;
+    }
+    EXPECT_FALSE(b.reset) << StabilizationResetName(b.reset_reason);
+    EXPECT_GT(b.score, 0.95);
+    EXPECT_NEAR(b.estimated_shift_x_px, 33, 0.5);
+    EXPECT_NEAR(b.estimated_shift_y_px, -18, 0.5);
+    EXPECT_EQ(b.shift_x_px, 33);
+    EXPECT_EQ(b.shift_y_px, -18);
+    const Image expected = ExpectedCrop(second, options.border_px, 33, -18);
+    EXPECT_TRUE(b.image.data == expected.data) << "not the input's pixels at the shift";
+    // The same wall in both outputs: they differ by sensor noise only.
+    const cv::Mat out_a(a.image.height, a.image.width, CV_8UC1,
+                        const_cast<uint8_t*>(a.image.data.data()));
+    const cv::Mat out_b(b.image.height, b.image.width, CV_8UC1,
+                        const_cast<uint8_t*>(b.image.data.data()));
+    cv::Mat difference;
+    cv::absdiff(out_a, out_b, difference);
+    EXPECT_LT(cv::mean(difference)[0], 6.0);
+  }
+}
+
+// A restart places the frame at the caller's shift (a tracked object's offset from the centre),
+// clamped to the border, instead of as it is; so does a frame the caller located.
+TEST_F(NccStabilizerTest, ARestartOrALocatedFrameAppliesTheHintsShiftInsideTheBorder) {
+  std::mt19937 rng(13);
+  cv::theRNG().state = 13;
+  NccStabilizer stabilizer;
+  View view;
+  view.origin_x_px = 600;
+  view.origin_y_px = 500;
+  StabilizationHint hint;
+  hint.restart_shift_x_px = 12.4;
+  hint.restart_shift_y_px = -7;
+  const Image first = Capture(canvas(), view, false, rng);
+  StabilizedFrame out;
+  stabilizer.Stabilize(first, hint, &out);
+  ASSERT_TRUE(out.ok()) << out.error;
+  EXPECT_EQ(out.reset_reason, StabilizationReset::kFirstFrame);
+  EXPECT_EQ(out.shift_x_px, 12);
+  EXPECT_EQ(out.shift_y_px, -7);
+  EXPECT_TRUE(out.image.data == ExpectedCrop(first, 40, 12, -7).data);
+  // The next frame continues from there: 2 px more motion, 14 px of shift; the restart shift is
+  // only for restarts.
+  view.origin_x_px += 2;
+  hint.restart_shift_x_px = -30;
+  stabilizer.Stabilize(Capture(canvas(), view, false, rng), hint, &out);
+  EXPECT_FALSE(out.reset);
+  EXPECT_NEAR(out.estimated_shift_x_px, 14.4, 0.5);
+  stabilizer.Reset();
+  hint.restart_shift_x_px = 100;
+  hint.restart_shift_y_px = -60;
+  stabilizer.Stabilize(Capture(canvas(), view, false, rng), hint, &out);
+  EXPECT_EQ(out.reset_reason, StabilizationReset::kRequested);
+  EXPECT_EQ(out.shift_x_px, 40);
+  EXPECT_EQ(out.shift_y_px, -40);
+  // A frame the caller located (the object found in it) is placed at the shift without a match
+  // and without a restart; the chain goes on from there.
+  hint = {};
+  hint.located = true;
+  hint.restart_shift_x_px = -5;
+  hint.restart_shift_y_px = 9;
+  const Image located = Capture(canvas(), view, false, rng);
+  stabilizer.Stabilize(located, hint, &out);
+  EXPECT_TRUE(out.located);
+  EXPECT_FALSE(out.reset);
+  EXPECT_TRUE(std::isnan(out.score));
+  EXPECT_TRUE(out.image.data == ExpectedCrop(located, 40, -5, 9).data);
+  view.origin_y_px += 3;
+  stabilizer.Stabilize(Capture(canvas(), view, false, rng), StabilizationHint{}, &out);
+  EXPECT_FALSE(out.reset);
+  EXPECT_NEAR(out.estimated_shift_x_px, -5, 0.5);
+  EXPECT_NEAR(out.estimated_shift_y_px, 12, 0.5);
+}
+
 // A new AOI arrives as a different size (or format), or the AOI tracker says so: restart.
 TEST_F(NccStabilizerTest, NewAoiOrSizeResets) {
   std::mt19937 rng(9);

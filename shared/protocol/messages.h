@@ -262,8 +262,8 @@ struct VideoFrame {
   float exposure_us = 0;
   float gain_db = 0;
   float stabilization_shift_px[2] = {0, 0};  // detail: the shift applied (x right, y down)
-  float stabilization_score = 0;             // the NCC score of the match, 0 when none
-  uint8_t stabilization_reset = 0;           // 1: restarted from this frame as it is
+  float stabilization_score = 0;  // NCC of the match (the object's, when located by it), 0 none
+  uint8_t stabilization_reset = 0;  // 1: restarted on this frame (the object's predicted place)
   uint32_t object_id = 0;                    // the selected object it shows, 0 none
   std::vector<uint8_t> data;                 // the encoded image
 
