@@ -100,3 +100,9 @@ if(KESTREL_BUILD_TESTS)
   kestrel_qt_test(link_status_test SOURCES widgets/link_status_test.cc
                   LIBS kestrel_ocu_widgets kestrel_ocu_testing OFFSCREEN)
 endif()
+
+# The operator's capabilities, one fragment each (libraries and their tests); the app links them.
+include(video.cmake)     # kestrel_ocu_video: the overview and detail streams, AOI selection, gallery
+include(alarms.cmake)    # kestrel_ocu_alarms: alarm state machine, banner, sounds
+include(joystick.cmake)  # kestrel_ocu_joystick: SDL2 joysticks, calibration, virtual joystick
+include(map3d.cmake)     # kestrel_ocu_map3d: the VTK 3D view of the map

@@ -99,6 +99,11 @@ void LinkClient::Poll(Time now) {
   if (changes.telemetry) Q_EMIT telemetryChanged();
   if (changes.scan) Q_EMIT scanChanged();
   if (changes.localization) Q_EMIT localizationChanged();
+  if (changes.collision) Q_EMIT collisionChanged();
+  if (changes.overview) Q_EMIT overviewChanged();
+  if (changes.detail) Q_EMIT detailChanged();
+  if (changes.camera) Q_EMIT cameraStatusChanged();
+  if (changes.params) Q_EMIT paramsChanged();
   if (changes.events) {
     for (const protocol::Event& e : link_->EventsSince(&events_seen_)) {
       Q_EMIT eventReceived(static_cast<int>(e.severity), QString::fromStdString(e.text));
@@ -174,6 +179,90 @@ const std::optional<protocol::LaserScan>& LinkClient::scan() const {
 
 const std::optional<protocol::LocalizationStatus>& LinkClient::localization() const {
   return link_ ? link_->localization() : kNoLocalization;
+}
+
+const std::optional<protocol::CollisionStatus>& LinkClient::collision() const {
+  static const std::optional<protocol::CollisionStatus> kNone;
+  return link_ ? link_->collision() : kNone;
+}
+
+const std::optional<protocol::VideoFrame>& LinkClient::overview() const {
+  static const std::optional<protocol::VideoFrame> kNone;
+  return link_ ? link_->overview() : kNone;
+}
+
+const std::optional<protocol::VideoFrame>& LinkClient::detail() const {
+  static const std::optional<protocol::VideoFrame> kNone;
+  return link_ ? link_->detail() : kNone;
+}
+
+const std::optional<protocol::CameraStatus>& LinkClient::camera() const {
+  static const std::optional<protocol::CameraStatus> kNone;
+  return link_ ? link_->camera() : kNone;
+}
+
+const std::map<std::string, protocol::ParamInfo>& LinkClient::params() const {
+  static const std::map<std::string, protocol::ParamInfo> kNone;
+  return link_ ? link_->params() : kNone;
+}
+
+namespace {
+
+// Why a request was not accepted, for the operator.
+QString RejectionText(protocol::RequestOutcome outcome, const protocol::CommandAck* ack) {
+  if (outcome == protocol::RequestOutcome::kTimedOut)
+    return QStringLiteral("no answer from the agent");
+  if (!ack) return QStringLiteral("unexpected answer from the agent");
+  return QString::fromUtf8(protocol::ToString(ack->result)) + QStringLiteral(": ") +
+         QString::fromStdString(ack->reason);
+}
+
+}  // namespace
+
+void LinkClient::sendCameraCommand(const protocol::CameraCommand& command) {
+  if (!link_) {
+    Q_EMIT cameraCommandAnswered(static_cast<int>(command.type), false,
+                                 QStringLiteral("not connected"));
+    return;
+  }
+  const int type = static_cast<int>(command.type);
+  link_->SendCameraCommand(
+      command, Now(),
+      [this, type](protocol::RequestOutcome outcome, const protocol::CommandAck* ack) {
+        if (outcome == protocol::RequestOutcome::kSuperseded) return;
+        const bool accepted = ack && ack->result == protocol::AckResult::kAccepted;
+        Q_EMIT cameraCommandAnswered(type, accepted,
+                                     accepted ? QString() : RejectionText(outcome, ack));
+      });
+}
+
+void LinkClient::selectAoi(const QRectF& r) {
+  protocol::CameraCommand c;
+  c.type = protocol::CameraCommandType::kSelectAoi;
+  c.rect_px[0] = static_cast<float>(r.left());
+  c.rect_px[1] = static_cast<float>(r.top());
+  c.rect_px[2] = static_cast<float>(r.right());
+  c.rect_px[3] = static_cast<float>(r.bottom());
+  sendCameraCommand(c);
+}
+
+void LinkClient::requestParams() {
+  if (link_) link_->RequestParams(Now());
+}
+
+void LinkClient::setParam(const QString& name, double value) {
+  if (!link_) {
+    Q_EMIT paramAnswered(name, value, false, QStringLiteral("not connected"));
+    return;
+  }
+  link_->SetParam(
+      name.toStdString(), value, Now(),
+      [this, name, value](protocol::RequestOutcome outcome, const protocol::CommandAck* ack) {
+        if (outcome == protocol::RequestOutcome::kSuperseded) return;
+        const bool accepted = ack && ack->result == protocol::AckResult::kAccepted;
+        Q_EMIT paramAnswered(name, value, accepted,
+                             accepted ? QString() : RejectionText(outcome, ack));
+      });
 }
 
 VehicleLink::AckFn LinkClient::AckHandler(protocol::CommandType type) {

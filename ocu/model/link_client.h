@@ -3,11 +3,13 @@
 // monotonic clock and republishes its state as properties with change signals. Links Qt Core only.
 
 #include <QObject>
+#include <QRectF>
 #include <QSocketNotifier>
 #include <QString>
 #include <QTimer>
 #include <chrono>
 #include <functional>
+#include <map>
 #include <memory>
 #include <optional>
 
@@ -84,6 +86,14 @@ class LinkClient : public QObject {
   const std::optional<protocol::LaserScan>& scan() const;
   // The latest localization status, if any arrived.
   const std::optional<protocol::LocalizationStatus>& localization() const;
+  // The latest collision guard status (sectors, TTC, alarm levels), if any arrived.
+  const std::optional<protocol::CollisionStatus>& collision() const;
+  // The latest overview and detail frames and camera status, if any arrived.
+  const std::optional<protocol::VideoFrame>& overview() const;
+  const std::optional<protocol::VideoFrame>& detail() const;
+  const std::optional<protocol::CameraStatus>& camera() const;
+  // The agent's parameters, as last listed (RequestParams / after a ParamSet).
+  const std::map<std::string, protocol::ParamInfo>& params() const;
 
   // Returns the display text of a state ("UP", "LOST", ...).
   static QString StateText(State state);
@@ -101,6 +111,14 @@ class LinkClient : public QObject {
   void takeoff();
   // Commands a landing.
   void land();
+  // Sends a camera request; the answer comes as cameraCommandAnswered.
+  void sendCameraCommand(const kestrel::protocol::CameraCommand& command);
+  // Asks the agent to track the object inside the rectangle (overview pixels).
+  void selectAoi(const QRectF& overview_px);
+  // Asks for every parameter (the answer: paramsChanged).
+  void requestParams();
+  // Sets one parameter; the answer comes as paramAnswered.
+  void setParam(const QString& name, double value);
 
  Q_SIGNALS:
   void linkStateChanged(kestrel::ocu::model::LinkClient::State state);
@@ -113,6 +131,15 @@ class LinkClient : public QObject {
   void telemetryChanged();
   void scanChanged();
   void localizationChanged();
+  void collisionChanged();
+  void overviewChanged();
+  void detailChanged();
+  void cameraStatusChanged();
+  void paramsChanged();
+  // The agent's answer to a camera request: accepted, or refused/failed with the reason.
+  void cameraCommandAnswered(int command_type, bool accepted, const QString& reason);
+  // The agent's answer to a ParamSet.
+  void paramAnswered(const QString& name, double value, bool accepted, const QString& reason);
   // An event from the agent; severity is a protocol::Severity value.
   void eventReceived(int severity, const QString& text);
   void linkLost();
