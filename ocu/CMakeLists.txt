@@ -14,6 +14,8 @@ add_library(kestrel_ocu_model
   model/link_client.h
   model/mission_runner.cc
   model/mission_runner.h
+  model/parameter_table.cc
+  model/parameter_table.h
   model/vehicle_state_model.cc
   model/vehicle_state_model.h
 )
@@ -35,6 +37,8 @@ add_library(kestrel_ocu_widgets
   widgets/event_log.h
   widgets/link_status.cc
   widgets/link_status.h
+  widgets/parameters_panel.cc
+  widgets/parameters_panel.h
   widgets/polar_view.cc
   widgets/polar_view.h
   widgets/vehicle_panel.cc

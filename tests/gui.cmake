@@ -25,3 +25,15 @@ if(TARGET kestrel_ocu_app AND TARGET kestrel_ocu_testing)
                        WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
                        ENVIRONMENT "KESTREL_SOURCE_DIR=${kestrel_SOURCE_DIR};QT_QPA_PLATFORM=xcb")
 endif()
+
+# The parameters panel against the real agent in the twin, in process and in lockstep (offscreen).
+if(TARGET kestrel_ocu_widgets AND TARGET kestrel_agent_core)
+  add_executable(ocu_parameters_test ${CMAKE_CURRENT_LIST_DIR}/ocu_parameters_test.cc
+                 ${PROJECT_SOURCE_DIR}/ocu/testing/offscreen_sanitizer_options.cc)
+  target_compile_definitions(ocu_parameters_test PRIVATE QT_NO_KEYWORDS)
+  target_link_libraries(ocu_parameters_test PRIVATE kestrel_ocu_widgets kestrel_agent_core
+                        kestrel_testing GTest::gtest)
+  add_test(NAME ocu_parameters_test COMMAND ocu_parameters_test)
+  set_tests_properties(ocu_parameters_test PROPERTIES TIMEOUT 300
+                       ENVIRONMENT "KESTREL_SOURCE_DIR=${PROJECT_SOURCE_DIR};QT_QPA_PLATFORM=offscreen")
+endif()
