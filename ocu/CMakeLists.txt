@@ -61,7 +61,8 @@ add_library(kestrel_ocu_app
   app/main_window.h
 )
 set_target_properties(kestrel_ocu_app PROPERTIES AUTOMOC ON)
-target_link_libraries(kestrel_ocu_app PUBLIC kestrel_ocu_widgets kestrel_ocu_input kestrel_ocu_model)
+target_link_libraries(kestrel_ocu_app PUBLIC kestrel_ocu_widgets kestrel_ocu_input kestrel_ocu_model
+                      kestrel_ocu_video kestrel_ocu_alarms)
 
 add_executable(kestrel-ocu app/main.cc)
 set_target_properties(kestrel-ocu PROPERTIES AUTOMOC ON)

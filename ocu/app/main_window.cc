@@ -2,11 +2,16 @@
 
 #include <QAction>
 #include <QApplication>
+#include <QCloseEvent>
+#include <QDockWidget>
 #include <QGridLayout>
 #include <QGroupBox>
 #include <QLabel>
 #include <QMenuBar>
 #include <QPushButton>
+#include <QSettings>
+#include <QShowEvent>
+#include <QSignalBlocker>
 #include <QSplitter>
 #include <QStatusBar>
 #include <QVBoxLayout>
@@ -69,8 +74,35 @@ MainWindow::MainWindow(model::LinkClient* link, const ConnectionSettings& settin
   splitter->addWidget(side);
   splitter->setStretchFactor(0, 3);
   splitter->setStretchFactor(1, 1);
-  setCentralWidget(splitter);
+  splitter->setObjectName(QStringLiteral("navigationSplitter"));
+  // The alarms above everything else: part of the window, never behind a dialog.
+  alarms_ = new model::AlarmModel(model::AlarmOptions(), this);
+  alarm_sound_ = new widgets::AlarmSoundPlayer(this);
+  alarm_banner_ = new widgets::AlarmBanner(alarms_, this);
+  navigation_ = new QWidget(this);
+  auto* navigation_layout = new QVBoxLayout(navigation_);
+  navigation_layout->setContentsMargins(0, 0, 0, 0);
+  navigation_layout->addWidget(alarm_banner_);
+  navigation_layout->addWidget(splitter, 1);
+  setCentralWidget(navigation_);
   statusBar()->addPermanentWidget(link_status_, 1);
+
+  // The agent's parameters in a dock the operator can move, float or close.
+  parameter_table_ = new model::ParameterTable(link_, this);
+  parameters_panel_ = new widgets::ParametersPanel(parameter_table_, link_, this);
+  auto* parameters_dock = new QDockWidget(tr("Parameters"), this);
+  parameters_dock->setObjectName(QStringLiteral("parametersDock"));
+  parameters_dock->setWidget(parameters_panel_);
+  addDockWidget(Qt::RightDockWidgetArea, parameters_dock);
+  parameters_dock->hide();  // shown from the View menu
+  connect(link_, &model::LinkClient::linkStateChanged, this, [this](model::LinkClient::State s) {
+    if (s == model::LinkClient::State::Up && link_->params().empty()) link_->requestParams();
+  });
+
+  // The inspector's window: its own top-level window unless the layout is tabs.
+  inspection_ = new InspectionWindow(link_, nullptr);
+  inspection_->setObjectName(QStringLiteral("inspectionWindow"));
+  inspection_->setWindowTitle(tr("Kestrel OCU - inspection"));
 
   auto* file = menuBar()->addMenu(tr("&File"));
   QAction* connect_action = file->addAction(tr("&Connect..."));
@@ -79,6 +111,21 @@ MainWindow::MainWindow(model::LinkClient* link, const ConnectionSettings& settin
   quit_action->setShortcut(QKeySequence::Quit);
   connect(connect_action, &QAction::triggered, this, &MainWindow::showConnectDialog);
   connect(quit_action, &QAction::triggered, this, &QWidget::close);
+  auto* view = menuBar()->addMenu(tr("&View"));
+  view->addAction(parameters_dock->toggleViewAction());
+  QAction* show_inspection = view->addAction(tr("&Inspection window"));
+  connect(show_inspection, &QAction::triggered, this, [this] {
+    if (layout_ == Layout::kTabs) {
+      tabs_->setCurrentWidget(inspection_);
+    } else {
+      inspection_->show();
+      inspection_->raise();
+    }
+  });
+  tabs_action_ = view->addAction(tr("Single window (&tabs)"));
+  tabs_action_->setCheckable(true);
+  connect(tabs_action_, &QAction::toggled, this,
+          [this](bool tabs) { setLayout(tabs ? Layout::kTabs : Layout::kTwoWindows); });
 
   connect(take_control, &QPushButton::clicked, link_, &model::LinkClient::takeControl);
   connect(hold, &QPushButton::clicked, link_, &model::LinkClient::hold);
@@ -97,9 +144,8 @@ MainWindow::MainWindow(model::LinkClient* link, const ConnectionSettings& settin
             polar_view_->setStale(s == model::LinkClient::State::Lost);
           });
   connect(link_, &model::LinkClient::eventReceived, event_log_, &widgets::EventLog::addEntry);
-  connect(link_, &model::LinkClient::linkLost, this, [this] {
-    event_log_->addEntry(kCritical, tr("link LOST: the agent has gone silent"));
-  });
+  connect(link_, &model::LinkClient::linkLost, this,
+          [this] { event_log_->addEntry(kCritical, tr("link LOST: the agent has gone silent")); });
   connect(link_, &model::LinkClient::linkRegained, this,
           [this] { event_log_->addEntry(kInfo, tr("link regained")); });
   connect(link_, &model::LinkClient::commandRejected, this,
@@ -112,6 +158,33 @@ MainWindow::MainWindow(model::LinkClient* link, const ConnectionSettings& settin
   });
   connect(link_, &model::LinkClient::connectedChanged, this, &MainWindow::UpdateTitle);
 
+  // Alarms: fed by the link; time (the flashing and the sounds) from the link's polls.
+  connect(link_, &model::LinkClient::collisionChanged, this, [this] {
+    if (!link_->collision()) return;
+    alarms_->OnCollisionStatus(*link_->collision(), link_->Now());
+    polar_view_->setCollisionStatus(*link_->collision());
+    last_collision_ = link_->Now();
+  });
+  connect(link_, &model::LinkClient::telemetryChanged, this, [this] {
+    if (!link_->telemetry()) return;
+    alarms_->OnTelemetry(*link_->telemetry(), link_->Now());
+    polar_view_->setHeading(link_->telemetry()->attitude_rad[2]);
+  });
+  connect(link_, &model::LinkClient::localizationChanged, this, [this] {
+    if (link_->localization()) alarms_->OnLocalization(*link_->localization(), link_->Now());
+  });
+  connect(link_, &model::LinkClient::linkStateChanged, this,
+          [this](model::LinkClient::State s) { alarms_->OnLinkState(s, link_->Now()); });
+  connect(link_, &model::LinkClient::polled, this, [this](qint64 now_ns) {
+    const Time now{now_ns};
+    alarms_->Update(now);
+    alarm_sound_->Service(alarms_, now);
+    polar_view_->setTime(now_ns);
+    // Without a fresh collision status the sectors are not to be trusted.
+    polar_view_->setCollisionStale(link_->linkState() == model::LinkClient::State::Lost ||
+                                   (last_collision_ && now - *last_collision_ > Seconds(1.0)));
+  });
+
   teleop_ = new input::KeyboardTeleopFilter(this, input::KeyboardTeleopOptions(), this);
   qApp->installEventFilter(teleop_);
   connect(teleop_, &input::KeyboardTeleopFilter::velocityCommand, link_,
@@ -121,10 +194,72 @@ MainWindow::MainWindow(model::LinkClient* link, const ConnectionSettings& settin
   connect(teleop_, &input::KeyboardTeleopFilter::holdCommand, link_, &model::LinkClient::hold);
 
   resize(1200, 800);
+  inspection_->resize(1200, 800);
   UpdateTitle();
+  RestoreLayout();
 }
 
-MainWindow::~MainWindow() { qApp->removeEventFilter(teleop_); }
+MainWindow::~MainWindow() {
+  qApp->removeEventFilter(teleop_);
+  if (layout_ == Layout::kTwoWindows) delete inspection_;  // a tab is deleted with the tabs
+}
+
+void MainWindow::setLayout(Layout layout) {
+  if (layout == layout_ && (layout == Layout::kTwoWindows || tabs_)) return;
+  layout_ = layout;
+  const QSignalBlocker block(tabs_action_);
+  tabs_action_->setChecked(layout == Layout::kTabs);
+  if (layout == Layout::kTabs) {
+    inspection_->hide();
+    tabs_ = new QTabWidget(this);
+    tabs_->setObjectName(QStringLiteral("layoutTabs"));
+    takeCentralWidget();
+    tabs_->addTab(navigation_, tr("Navigation"));
+    tabs_->addTab(inspection_, tr("Inspection"));  // reparented: no longer a window
+    setCentralWidget(tabs_);
+  } else if (tabs_) {
+    tabs_->removeTab(tabs_->indexOf(inspection_));
+    tabs_->removeTab(tabs_->indexOf(navigation_));
+    inspection_->setParent(nullptr);
+    inspection_->setWindowFlags(Qt::Window);
+    takeCentralWidget();
+    setCentralWidget(navigation_);
+    tabs_->deleteLater();
+    tabs_ = nullptr;
+    if (isVisible()) inspection_->show();
+  }
+}
+
+void MainWindow::showEvent(QShowEvent* event) {
+  QMainWindow::showEvent(event);
+  if (layout_ == Layout::kTwoWindows) inspection_->show();
+}
+
+void MainWindow::closeEvent(QCloseEvent* event) {
+  SaveLayout();
+  if (layout_ == Layout::kTwoWindows) inspection_->close();
+  QMainWindow::closeEvent(event);
+}
+
+void MainWindow::SaveLayout() const {
+  QSettings settings;
+  settings.beginGroup(QStringLiteral("layout"));
+  settings.setValue(QStringLiteral("tabs"), layout_ == Layout::kTabs);
+  settings.setValue(QStringLiteral("navigationGeometry"), saveGeometry());
+  settings.setValue(QStringLiteral("navigationState"), saveState());
+  settings.setValue(QStringLiteral("inspectionGeometry"), inspection_->saveGeometry());
+  settings.endGroup();
+}
+
+void MainWindow::RestoreLayout() {
+  QSettings settings;
+  settings.beginGroup(QStringLiteral("layout"));
+  restoreGeometry(settings.value(QStringLiteral("navigationGeometry")).toByteArray());
+  restoreState(settings.value(QStringLiteral("navigationState")).toByteArray());
+  inspection_->restoreGeometry(settings.value(QStringLiteral("inspectionGeometry")).toByteArray());
+  if (settings.value(QStringLiteral("tabs"), false).toBool()) setLayout(Layout::kTabs);
+  settings.endGroup();
+}
 
 void MainWindow::UpdateTitle() {
   const QString agent = link_->agentAddress();

@@ -1,15 +1,26 @@
 #pragma once
-// The OCU's main window: lays out the polar view, the vehicle panel, the command buttons, the
-// event log and the link status bar, and connects them to a LinkClient. No logic of its own.
+// The OCU's main window, the navigation operator's: the polar view, the vehicle panel, the command
+// buttons, the event log, the link status bar, and docks (parameters) the operator arranges; it
+// also owns the inspector's window, beside it or as a tab (Layout), and remembers the arrangement.
+// It connects them to a LinkClient; no logic of its own.
 
+#include <QAction>
 #include <QMainWindow>
+#include <QTabWidget>
+#include <optional>
 
 #include "ocu/app/connection.h"
+#include "ocu/app/inspection_window.h"
 #include "ocu/input/keyboard_teleop_filter.h"
+#include "ocu/model/alarm_model.h"
 #include "ocu/model/link_client.h"
+#include "ocu/model/parameter_table.h"
 #include "ocu/model/vehicle_state_model.h"
+#include "ocu/widgets/alarm_banner.h"
+#include "ocu/widgets/alarm_sound.h"
 #include "ocu/widgets/event_log.h"
 #include "ocu/widgets/link_status.h"
+#include "ocu/widgets/parameters_panel.h"
 #include "ocu/widgets/polar_view.h"
 #include "ocu/widgets/vehicle_panel.h"
 
@@ -25,7 +36,16 @@ class MainWindow : public QMainWindow {
                       QWidget* parent = nullptr);
   ~MainWindow() override;
 
+  // How the two operators' views are arranged: the inspection window beside this one (the
+  // paper's two operators, two screens), or both as tabs of this window (one small tablet).
+  enum class Layout { kTwoWindows, kTabs };
+
   // The window's parts, for tests and screenshots.
+  InspectionWindow* inspectionWindow() const { return inspection_; }
+  widgets::ParametersPanel* parametersPanel() const { return parameters_panel_; }
+  widgets::AlarmBanner* alarmBanner() const { return alarm_banner_; }
+  model::AlarmModel* alarms() const { return alarms_; }
+  Layout layout() const { return layout_; }
   widgets::PolarView* polarView() const { return polar_view_; }
   widgets::LinkStatus* linkStatus() const { return link_status_; }
   widgets::EventLog* eventLog() const { return event_log_; }
@@ -34,9 +54,19 @@ class MainWindow : public QMainWindow {
  public Q_SLOTS:
   // Asks for host, port and key, then connects (and takes control once the link is up).
   void showConnectDialog();
+  // Arranges the views; remembered with the windows' geometry and docks.
+  void setLayout(kestrel::ocu::app::MainWindow::Layout layout);
+
+ protected:
+  // Remembers the layout (QSettings) and closes the inspection window with this one.
+  void closeEvent(QCloseEvent* event) override;
+  // Shows the inspection window with this one (two windows).
+  void showEvent(QShowEvent* event) override;
 
  private:
   void UpdateTitle();
+  void SaveLayout() const;
+  void RestoreLayout();
 
   model::LinkClient* const link_;
   ConnectionSettings settings_;
@@ -46,6 +76,17 @@ class MainWindow : public QMainWindow {
   widgets::EventLog* event_log_;
   widgets::LinkStatus* link_status_;
   input::KeyboardTeleopFilter* teleop_;
+  model::ParameterTable* parameter_table_;
+  widgets::ParametersPanel* parameters_panel_;
+  InspectionWindow* inspection_;
+  QWidget* navigation_;  // this window's own content: polar view and side panel
+  QTabWidget* tabs_ = nullptr;
+  QAction* tabs_action_ = nullptr;
+  Layout layout_ = Layout::kTwoWindows;
+  model::AlarmModel* alarms_;
+  widgets::AlarmSoundPlayer* alarm_sound_;
+  widgets::AlarmBanner* alarm_banner_;
+  std::optional<Time> last_collision_;  // when the last collision status arrived
 };
 
 }  // namespace kestrel::ocu::app

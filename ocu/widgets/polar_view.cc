@@ -26,6 +26,15 @@ struct NiceScale {
 constexpr NiceScale kNiceScales[] = {{1, 5}, {2, 4}, {3, 3}, {4, 4},
                                      {5, 5}, {6, 3}, {8, 4}, {10, 5}};
 
+constexpr double kNsPerS = 1e9;
+
+// The alarm levels that flash, as bits of FlashPhases().
+int FlashBit(protocol::AlarmLevel level) {
+  return level == protocol::AlarmLevel::kDanger    ? 2
+         : level == protocol::AlarmLevel::kWarning ? 1
+                                                   : 0;
+}
+
 double Decade(double v) { return std::pow(10.0, std::floor(std::log10(v) + 1e-9)); }
 
 double NiceCeil(double v) {
@@ -70,6 +79,45 @@ QPointF PolarView::MapToWidget(double range_m, double bearing_rad) const {
                  c.y() - range_m * std::cos(bearing_rad) * px_per_m);
 }
 
+QPointF PolarView::MapVehicleToWidget(double forward_m, double left_m) const {
+  const double px_per_m = RadiusPx() / scale_m_;
+  const QPointF c = Centre();
+  return QPointF(c.x() - left_m * px_per_m, c.y() - forward_m * px_per_m);
+}
+
+bool PolarView::FlashOn(protocol::AlarmLevel level, double time_s) {
+  double period_s = 0;
+  if (level == protocol::AlarmLevel::kDanger) period_s = kDangerFlashPeriodS;
+  if (level == protocol::AlarmLevel::kWarning) period_s = kWarningFlashPeriodS;
+  if (period_s <= 0) return true;
+  const double phase = std::fmod(time_s, period_s);
+  return (phase < 0 ? phase + period_s : phase) < period_s / 2;
+}
+
+QColor PolarView::SectorColor(protocol::AlarmLevel level, bool flash_on, bool stale) {
+  if (stale) return QColor(kStaleSectorColor);
+  switch (level) {
+    case protocol::AlarmLevel::kDanger:
+      return QColor(flash_on ? kDangerColor : kDangerDimColor);
+    case protocol::AlarmLevel::kWarning:
+      return QColor(flash_on ? kWarningColor : kWarningDimColor);
+    case protocol::AlarmLevel::kCaution:
+      return QColor(kCautionColor);
+    case protocol::AlarmLevel::kClear:
+      break;
+  }
+  return QColor(kClearSectorColor);
+}
+
+int PolarView::FlashPhases(double time_s) const {
+  if (!collision_ || collision_stale_) return 0;
+  int phases = 0;
+  for (const protocol::GuardState& g : collision_->guards) {
+    if (!g.stale && FlashOn(g.level, time_s)) phases |= FlashBit(g.level);
+  }
+  return phases;
+}
+
 double PolarView::RingStepM() const {
   const double lead = scale_m_ / Decade(scale_m_);
   for (const NiceScale& s : kNiceScales) {
@@ -102,12 +150,132 @@ void PolarView::setStale(bool stale) {
   update();
 }
 
+void PolarView::setCollisionStatus(const protocol::CollisionStatus& status) {
+  collision_ = status;
+  collision_stale_ = false;
+  update();
+}
+
+void PolarView::clearCollisionStatus() {
+  collision_.reset();
+  update();
+}
+
+void PolarView::setCollisionStale(bool stale) {
+  if (stale == collision_stale_) return;
+  collision_stale_ = stale;
+  update();
+}
+
+void PolarView::setWalls(const WallLines& walls) {
+  walls_ = walls;
+  update();
+}
+
+void PolarView::setHeading(double yaw_rad) {
+  yaw_rad_ = yaw_rad;
+  update();
+}
+
+void PolarView::setTime(qint64 now_ns) {
+  const double time_s = static_cast<double>(now_ns) / kNsPerS;
+  const bool repaint = FlashPhases(time_s) != FlashPhases(time_s_);
+  time_s_ = time_s;
+  if (repaint) update();
+}
+
+void PolarView::PaintSectors(QPainter& p) const {
+  const QPointF c = Centre();
+  const double radius = RadiusPx();
+  const QRectF outer(c.x() - radius, c.y() - radius, 2 * radius, 2 * radius);
+  const double inner_px = radius * kSectorBandInner;
+  const QRectF inner(c.x() - inner_px, c.y() - inner_px, 2 * inner_px, 2 * inner_px);
+  for (const protocol::GuardState& g : collision_->guards) {
+    if (g.kind != protocol::GuardKind::kLaserSector || !std::isfinite(g.center_rad) ||
+        !std::isfinite(g.width_rad) || g.width_rad <= 0)
+      continue;
+    const bool stale = collision_stale_ || g.stale;
+    const QColor color = SectorColor(g.level, FlashOn(g.level, time_s_), stale);
+    // Qt's angles: degrees counter-clockwise from 3 o'clock; bearing 0 is 12 o'clock.
+    const double start_deg = 90 + (g.center_rad - g.width_rad / 2) * 180 / M_PI;
+    const double span_deg = g.width_rad * 180 / M_PI;
+
+    // The free space up to the clearance, faintly, then the band and the clearance arc.
+    const bool has_clearance = g.clearance_m >= 0 && std::isfinite(g.clearance_m);
+    const double reach_px =
+        has_clearance ? std::min(radius, radius * g.clearance_m / scale_m_) : radius;
+    QColor faint = color;
+    faint.setAlpha(60);
+    p.setPen(Qt::NoPen);
+    p.setBrush(faint);
+    p.drawPie(QRectF(c.x() - reach_px, c.y() - reach_px, 2 * reach_px, 2 * reach_px),
+              static_cast<int>(std::lround(start_deg * 16)),
+              static_cast<int>(std::lround(span_deg * 16)));
+
+    QPainterPath band;
+    band.arcMoveTo(outer, start_deg);
+    band.arcTo(outer, start_deg, span_deg);
+    band.arcTo(inner, start_deg + span_deg, -span_deg);
+    band.closeSubpath();
+    p.setBrush(color);
+    p.drawPath(band);
+    if (has_clearance && reach_px < radius) {
+      p.setPen(QPen(color, 3, Qt::SolidLine, Qt::FlatCap));
+      p.setBrush(Qt::NoBrush);
+      p.drawArc(QRectF(c.x() - reach_px, c.y() - reach_px, 2 * reach_px, 2 * reach_px),
+                static_cast<int>(std::lround(start_deg * 16)),
+                static_cast<int>(std::lround(span_deg * 16)));
+    }
+    if (!stale && g.level >= protocol::AlarmLevel::kCaution && g.ttc_s >= 0) {
+      p.setPen(kLabelColor);
+      const QPointF at = MapToWidget(scale_m_ * 0.78, g.center_rad);
+      p.drawText(QRectF(at.x() - 30, at.y() - 9, 60, 18), Qt::AlignCenter,
+                 QStringLiteral("%1 s").arg(g.ttc_s, 0, 'f', 1));
+    }
+  }
+}
+
+void PolarView::PaintOverlayText(QPainter& p) const {
+  p.setPen(kLabelColor);
+  double y = 2;
+  if (yaw_rad_) {
+    double deg = std::fmod(*yaw_rad_ * 180 / M_PI, 360.0);
+    if (deg < 0) deg += 360;
+    p.drawText(QRectF(6, y, 200, 18), Qt::AlignLeft | Qt::AlignTop,
+               QStringLiteral("heading %1°").arg(std::lround(deg) % 360));
+    y += 18;
+  }
+  if (!collision_) return;
+  if (collision_stale_) {
+    p.setPen(QColor(kStaleSectorColor).lighter(150));
+    p.drawText(QRectF(6, y, 300, 18), Qt::AlignLeft | Qt::AlignTop,
+               QStringLiteral("collision data stale"));
+  }
+  // The vertical guards, bottom left: their clearance in their level's colour.
+  double bottom = height() - 4;
+  for (const protocol::GuardState& g : collision_->guards) {
+    if (g.kind == protocol::GuardKind::kLaserSector) continue;
+    const bool stale = collision_stale_ || g.stale;
+    p.setPen(g.level == protocol::AlarmLevel::kClear && !stale
+                 ? QColor(kLabelColor)
+                 : SectorColor(g.level, FlashOn(g.level, time_s_), stale));
+    const QString name =
+        g.kind == protocol::GuardKind::kUp ? QStringLiteral("up") : QStringLiteral("down");
+    const QString value = g.clearance_m >= 0 ? QStringLiteral("%1 m").arg(g.clearance_m, 0, 'f', 2)
+                                             : QStringLiteral("no data");
+    p.drawText(QRectF(6, bottom - 18, 200, 18), Qt::AlignLeft | Qt::AlignBottom,
+               name + QStringLiteral(" ") + value);
+    bottom -= 18;
+  }
+}
+
 void PolarView::paintEvent(QPaintEvent*) {
   QPainter p(this);
   p.fillRect(rect(), QColor(kBackgroundColor));
   const QPointF c = Centre();
   const double radius = RadiusPx();
   p.setRenderHint(QPainter::Antialiasing, true);
+  if (collision_) PaintSectors(p);
 
   // Range rings, labelled where they cross the front-right diagonal, clear of the heading notch.
   const double step = RingStepM();
@@ -141,6 +309,19 @@ void PolarView::paintEvent(QPaintEvent*) {
              QStringLiteral("scale %1 m").arg(scale_m_, 0, 'g', 3));
   if (!scan_) {
     p.drawText(rect(), Qt::AlignCenter | Qt::AlignBottom, QStringLiteral("no scan"));
+  }
+
+  // World x, where the vehicle's heading is measured from: a tick on the outer ring.
+  if (yaw_rad_) {
+    p.setPen(QPen(kHeadingColor, 2));
+    p.drawLine(MapToWidget(scale_m_ * 0.94, -*yaw_rad_), MapToWidget(scale_m_ * 1.06, -*yaw_rad_));
+    p.drawText(MapToWidget(scale_m_ * 1.06, -*yaw_rad_) + QPointF(-4, 4), QStringLiteral("x"));
+  }
+
+  p.setPen(QPen(QColor(kWallColor), 2, Qt::SolidLine, Qt::RoundCap));
+  for (const WallSegment& w : walls_.segments) {
+    p.drawLine(MapVehicleToWidget(w.start_m.x(), w.start_m.y()),
+               MapVehicleToWidget(w.end_m.x(), w.end_m.y()));
   }
 
   // The vehicle: a triangle pointing along its heading.
@@ -185,6 +366,7 @@ void PolarView::paintEvent(QPaintEvent*) {
           scan_color);
     }
   }
+  PaintOverlayText(p);
   if (stale_) {
     QFont bold = p.font();
     bold.setBold(true);

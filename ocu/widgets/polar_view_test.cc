@@ -193,6 +193,143 @@ TEST(PolarViewTest, StaleScanIsDimmedUntilTheNextOne) {
   EXPECT_EQ(Render(view).pixel(at), PolarView::kScanColor);
 }
 
+// The agent's six 45 degree sectors over 270 degrees, right to left, all clear at 3 m.
+protocol::CollisionStatus SixSectors() {
+  protocol::CollisionStatus s;
+  for (int i = 0; i < 6; ++i) {
+    protocol::GuardState g;
+    g.center_rad = static_cast<float>((-112.5 + 45 * i) * M_PI / 180);
+    g.width_rad = static_cast<float>(M_PI / 4);
+    g.clearance_m = 3.0f;
+    s.guards.push_back(g);
+  }
+  return s;
+}
+
+constexpr double kDeg = M_PI / 180;
+constexpr qint64 kNsPerS = 1000000000;
+
+// A point in the middle of the sector band at bearing_rad.
+QPoint OnBand(const PolarView& view, double bearing_rad) {
+  const double band_mid = (1 + PolarView::kSectorBandInner) / 2;
+  return view.MapToWidget(view.scale_m() * band_mid, bearing_rad).toPoint();
+}
+
+TEST(PolarViewTest, DrawsADangerSectorInTheDangerColourAtItsBearing) {
+  PolarView view;
+  view.resize(600, 600);
+  protocol::CollisionStatus status = SixSectors();
+  status.guards[3].level = protocol::AlarmLevel::kDanger;  // front-left: 0 to 45 degrees
+  status.guards[3].clearance_m = 0.4f;
+  status.guards[3].ttc_s = 0.8f;
+  status.guards[1].level = protocol::AlarmLevel::kCaution;  // right: -90 to -45 degrees
+  view.setCollisionStatus(status);
+  view.setTime(0);
+  const QImage image = Render(view);
+  image.save(QStringLiteral("polar_view_sectors_test.png"));
+
+  for (double deg : {5.0, 22.5, 40.0})
+    EXPECT_EQ(image.pixel(OnBand(view, deg * kDeg)), PolarView::kDangerColor) << deg;
+  for (double deg : {-40.0, -5.0, 50.0, 120.0})
+    EXPECT_EQ(image.pixel(OnBand(view, deg * kDeg)), PolarView::kClearSectorColor) << deg;
+  EXPECT_EQ(image.pixel(OnBand(view, -67.5 * kDeg)), PolarView::kCautionColor);
+  // Behind, in the laser's blind cone, there is no sector.
+  EXPECT_EQ(image.pixel(OnBand(view, 170 * kDeg)), PolarView::kBackgroundColor);
+  // The clearance arc: 0.4 m ahead-left in the danger colour, nothing of it in other sectors.
+  const QPoint arc = view.MapToWidget(0.4, 30 * kDeg).toPoint();
+  bool arc_found = false;
+  for (int dy = -1; dy <= 1; ++dy) {
+    for (int dx = -1; dx <= 1; ++dx)
+      arc_found |= image.pixel(arc + QPoint(dx, dy)) == PolarView::kDangerColor;
+  }
+  EXPECT_TRUE(arc_found);
+}
+
+TEST(PolarViewTest, WarningAndDangerSectorsFlashWithTheTimeGiven) {
+  PolarView view;
+  view.resize(600, 600);
+  protocol::CollisionStatus status = SixSectors();
+  status.guards[3].level = protocol::AlarmLevel::kDanger;
+  status.guards[0].level = protocol::AlarmLevel::kWarning;
+  view.setCollisionStatus(status);
+  const QPoint danger = OnBand(view, 22.5 * kDeg);
+  const QPoint warning = OnBand(view, -112.5 * kDeg);
+  const QPoint clear = OnBand(view, 67.5 * kDeg);
+
+  struct Expected {
+    double time_s;
+    QRgb danger;   // 0.5 s period
+    QRgb warning;  // 1 s period
+  };
+  for (const Expected& e : {Expected{0.0, PolarView::kDangerColor, PolarView::kWarningColor},
+                            Expected{0.3, PolarView::kDangerDimColor, PolarView::kWarningColor},
+                            Expected{0.5, PolarView::kDangerColor, PolarView::kWarningDimColor},
+                            Expected{0.8, PolarView::kDangerDimColor, PolarView::kWarningDimColor},
+                            Expected{1.1, PolarView::kDangerColor, PolarView::kWarningColor}}) {
+    view.setTime(static_cast<qint64>(e.time_s * kNsPerS));
+    const QImage image = Render(view);
+    EXPECT_EQ(image.pixel(danger), e.danger) << e.time_s;
+    EXPECT_EQ(image.pixel(warning), e.warning) << e.time_s;
+    EXPECT_EQ(image.pixel(clear), PolarView::kClearSectorColor) << e.time_s;
+  }
+  EXPECT_TRUE(PolarView::FlashOn(protocol::AlarmLevel::kCaution, 0.3));
+}
+
+TEST(PolarViewTest, StaleCollisionStatusIsGreyAndDoesNotFlash) {
+  PolarView view;
+  view.resize(600, 600);
+  protocol::CollisionStatus status = SixSectors();
+  status.guards[3].level = protocol::AlarmLevel::kDanger;
+  status.guards[4].stale = 1;  // one guard without fresh data
+  view.setCollisionStatus(status);
+  view.setTime(0);
+  const QPoint danger = OnBand(view, 22.5 * kDeg);
+  EXPECT_EQ(Render(view).pixel(OnBand(view, 67.5 * kDeg)), PolarView::kStaleSectorColor);
+  EXPECT_EQ(Render(view).pixel(danger), PolarView::kDangerColor);
+
+  view.setCollisionStale(true);
+  EXPECT_TRUE(view.collisionStale());
+  for (double t : {0.0, 0.3}) {
+    view.setTime(static_cast<qint64>(t * kNsPerS));
+    const QImage image = Render(view);
+    for (double deg : {-112.5, -67.5, -22.5, 22.5, 67.5, 112.5})
+      EXPECT_EQ(image.pixel(OnBand(view, deg * kDeg)), PolarView::kStaleSectorColor) << deg;
+  }
+  view.setCollisionStatus(status);  // a fresh status is live again
+  EXPECT_FALSE(view.collisionStale());
+  view.setTime(0);
+  EXPECT_EQ(Render(view).pixel(danger), PolarView::kDangerColor);
+  view.clearCollisionStatus();
+  EXPECT_EQ(Render(view).pixel(danger), PolarView::kBackgroundColor);
+}
+
+TEST(PolarViewTest, DrawsWallLinesAndTheHeading) {
+  PolarView view;
+  view.resize(600, 600);
+  const QImage before = Render(view);
+  PolarView::WallLines walls;
+  walls.segments.push_back({QPointF(2.0, 1.5), QPointF(2.0, -1.5)});    // across, 2 m ahead
+  walls.segments.push_back({QPointF(-1.0, -3.0), QPointF(4.0, -3.0)});  // along, 3 m right
+  view.setWalls(walls);
+  view.setHeading(M_PI / 2);  // facing world y: world x is to the vehicle's right
+  const QImage image = Render(view);
+
+  auto wall_near = [&](QPointF at) {
+    for (int dy = -1; dy <= 1; ++dy) {
+      for (int dx = -1; dx <= 1; ++dx) {
+        if (image.pixel(at.toPoint() + QPoint(dx, dy)) == PolarView::kWallColor) return true;
+      }
+    }
+    return false;
+  };
+  EXPECT_TRUE(wall_near(view.MapVehicleToWidget(2.0, 0.7)));
+  EXPECT_TRUE(wall_near(view.MapVehicleToWidget(1.0, -3.0)));
+  EXPECT_FALSE(wall_near(view.MapVehicleToWidget(3.0, 0.7)));  // beyond the wall: nothing
+  // The world-x tick on the outer ring, to the right.
+  const QPoint tick = view.MapToWidget(view.scale_m(), -M_PI / 2).toPoint();
+  EXPECT_NE(image.pixel(tick), before.pixel(tick));
+}
+
 }  // namespace
 }  // namespace kestrel::ocu::widgets
 
