@@ -15,6 +15,8 @@
 #include <QApplication>
 #include <QElapsedTimer>
 #include <QImage>
+#include <QSettings>
+#include <QTabWidget>
 #include <QStatusBar>
 #include <QTemporaryDir>
 #include <QThread>
@@ -283,6 +285,78 @@ TEST_F(GuiOcuTest, MainWindowShowsTheRealAgentsScan) {
 #endif
 }
 
+// The number of distinct gray levels in image: a drawn video frame has many, a blank view few.
+int GrayLevels(const QImage& image) {
+  std::vector<bool> seen(256, false);
+  int levels = 0;
+  for (int y = 0; y < image.height(); y += 2) {
+    for (int x = 0; x < image.width(); x += 2) {
+      const int g = qGray(image.pixel(x, y));
+      if (!seen[g]) ++levels;
+      seen[g] = true;
+    }
+  }
+  return levels;
+}
+
+// Both operators' windows with the agent flying in the twin with its camera: the navigation
+// window draws the scan, the inspection window the overview stream; screenshots of both.
+TEST_F(GuiOcuTest, BothWindowsShowTheAgentInTheTwin) {
+#ifndef KESTREL_AGENT_BINARY
+  FAIL() << "built without the kestrel-agent target: configure with agent/ present";
+#else
+  const std::string agent = KESTREL_AGENT_BINARY;
+  const std::string world = SourceDir() + "/resources/worlds/room.yaml";
+  const uint16_t port = FreeUdpPort();
+  ASSERT_NE(port, 0);
+  ChildProcess process({agent, "--sim", world, "--camera", "--port", std::to_string(port), "--key",
+                        key_path_},
+                       "gui_ocu_windows_test.agent.log");
+  ASSERT_TRUE(process.started());
+  ASSERT_TRUE(OpenWindow(port)) << "agent log:\n" << process.LogTail();
+  ocu::app::InspectionWindow* inspection = window_->inspectionWindow();
+  ASSERT_NE(inspection, nullptr);
+  EXPECT_TRUE(inspection->isWindow());
+  EXPECT_TRUE(inspection->isVisible()) << "the inspection window opens with the navigation one";
+  ASSERT_TRUE(WaitUntil([this] { return link_->link()->overviews_received() >= 3; }, 20000))
+      << "no overview frames; agent log:\n"
+      << process.LogTail();
+  WaitUntil([] { return false; }, 300);  // repaints
+  const QImage navigation = Screenshot(QStringLiteral("gui_ocu_navigation.png"));
+  ExpectScanDrawn(navigation);
+  const QImage inspection_image = inspection->grab().toImage();
+  EXPECT_TRUE(inspection_image.save(QStringLiteral("gui_ocu_inspection.png")));
+  std::printf("screenshot: gui_ocu_inspection.png\n");
+  const QImage overview = inspection->overviewView()->grab().toImage();
+  EXPECT_GT(GrayLevels(overview), 40) << "the overview view looks blank";
+  ASSERT_TRUE(process.Running()) << "the agent exited:\n" << process.LogTail();
+  process.Stop();
+#endif
+}
+
+// The layout: two windows by default; tabs on request; remembered by the next window.
+TEST_F(GuiOcuTest, TheLayoutSwitchesToTabsAndIsRemembered) {
+  link_ = std::make_unique<ocu::model::LinkClient>();
+  window_ = std::make_unique<ocu::app::MainWindow>(link_.get(), settings_);
+  window_->show();
+  EXPECT_EQ(window_->layout(), ocu::app::MainWindow::Layout::kTwoWindows);
+  EXPECT_TRUE(window_->inspectionWindow()->isWindow());
+  window_->setLayout(ocu::app::MainWindow::Layout::kTabs);
+  EXPECT_FALSE(window_->inspectionWindow()->isWindow());
+  auto* tabs = window_->findChild<QTabWidget*>(QStringLiteral("layoutTabs"));
+  ASSERT_NE(tabs, nullptr);
+  EXPECT_EQ(tabs->count(), 2);
+  EXPECT_EQ(tabs->indexOf(window_->inspectionWindow()), 1);
+  window_->close();  // saves the layout
+  window_.reset();
+  window_ = std::make_unique<ocu::app::MainWindow>(link_.get(), settings_);
+  EXPECT_EQ(window_->layout(), ocu::app::MainWindow::Layout::kTabs);
+  window_->setLayout(ocu::app::MainWindow::Layout::kTwoWindows);
+  EXPECT_TRUE(window_->inspectionWindow()->isWindow());
+  EXPECT_EQ(window_->findChild<QTabWidget*>(QStringLiteral("layoutTabs")), nullptr);
+  window_->close();
+}
+
 TEST_F(GuiOcuTest, MainWindowShowsAFakeAgentsScan) {
   ocu::testing::FakeAgentOptions options;
   options.scan_rate_hz = 40;
@@ -337,6 +411,10 @@ TEST_F(GuiOcuTest, MainWindowShowsAFakeAgentsScan) {
 
 int main(int argc, char** argv) {
   QApplication app(argc, argv);
+  // The windows remember their layout in QSettings: here in a directory of this run's own.
+  QTemporaryDir settings_dir;
+  QSettings::setDefaultFormat(QSettings::IniFormat);
+  QSettings::setPath(QSettings::IniFormat, QSettings::UserScope, settings_dir.path());
   ::testing::InitGoogleTest(&argc, argv);
   return RUN_ALL_TESTS();
 }

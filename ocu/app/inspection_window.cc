@@ -73,6 +73,8 @@ InspectionWindow::InspectionWindow(model::LinkClient* link, QWidget* parent)
   vertical->addWidget(gallery_);
   vertical->setStretchFactor(0, 3);
   vertical->setStretchFactor(1, 1);
+  // The video first: the splitter scales these to the window (the gallery's own hint is tall).
+  vertical->setSizes({3000, 1000});
   auto* layout = new QVBoxLayout(this);
   layout->addWidget(vertical, 1);
   layout->addLayout(controls);

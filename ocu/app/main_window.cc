@@ -3,6 +3,7 @@
 #include <QAction>
 #include <QApplication>
 #include <QCloseEvent>
+#include <QComboBox>
 #include <QDockWidget>
 #include <QGridLayout>
 #include <QGroupBox>
@@ -15,8 +16,10 @@
 #include <QSplitter>
 #include <QStatusBar>
 #include <QVBoxLayout>
+#include <algorithm>
 
 #include "ocu/app/connect_dialog.h"
+#include "ocu/widgets/joystick_calibration_dialog.h"
 #include "shared/protocol/messages.h"
 
 namespace kestrel::ocu::app {
@@ -193,6 +196,56 @@ MainWindow::MainWindow(model::LinkClient* link, const ConnectionSettings& settin
   // agent refuses a watcher's hold harmlessly.
   connect(teleop_, &input::KeyboardTeleopFilter::holdCommand, link_, &model::LinkClient::hold);
 
+  // Joysticks (SDL2, hotplug) and the on-screen sticks for touch screens: the same commands as
+  // the keyboard; sending stops when the device goes or the window is not in front, and the
+  // agent's deadman then holds the vehicle.
+  joystick_devices_ = new input::JoystickDevices(this);
+  if (!joystick_devices_->ok()) {
+    event_log_->addEntry(kWarning, tr("joysticks unavailable: %1").arg(joystick_devices_->error()));
+  }
+  joystick_settings_ = new QSettings(this);
+  joystick_ = new input::JoystickTeleop(joystick_devices_, this, joystick_settings_,
+                                        input::JoystickTeleopOptions(), this);
+  connect(joystick_, &input::JoystickTeleop::velocityCommand, link_,
+          &model::LinkClient::sendVelocity);
+  connect(joystick_, &input::JoystickTeleop::holdCommand, link_, &model::LinkClient::hold);
+  connect(joystick_, &input::JoystickTeleop::gateChanged, this,
+          [this](input::JoystickTeleop::Gate, const QString& why) {
+            if (!why.isEmpty()) statusBar()->showMessage(why, 5000);
+          });
+  connect(joystick_devices_, &input::JoystickDevices::deviceConnected, this, [this] {
+    event_log_->addEntry(kInfo, tr("joystick connected: %1").arg(joystick_devices_->device().name));
+    if (!joystick_->mappingError().isEmpty()) {
+      event_log_->addEntry(kWarning,
+                           tr("joystick settings not used: %1").arg(joystick_->mappingError()));
+    }
+  });
+  connect(joystick_devices_, &input::JoystickDevices::deviceDisconnected, this, [this] {
+    event_log_->addEntry(kWarning, tr("joystick disconnected: the vehicle holds"));
+  });
+  connect(joystick_, &input::JoystickTeleop::actionTriggered, this, &MainWindow::OnJoystickAction);
+  virtual_joystick_ = new widgets::VirtualJoystick(input::KeyboardTeleopOptions(), this);
+  connect(virtual_joystick_, &widgets::VirtualJoystick::velocityCommand, link_,
+          &model::LinkClient::sendVelocity);
+  connect(virtual_joystick_, &widgets::VirtualJoystick::holdCommand, link_,
+          &model::LinkClient::hold);
+  auto* sticks_dock = new QDockWidget(tr("On-screen sticks"), this);
+  sticks_dock->setObjectName(QStringLiteral("sticksDock"));
+  sticks_dock->setWidget(virtual_joystick_);
+  addDockWidget(Qt::BottomDockWidgetArea, sticks_dock);
+  sticks_dock->hide();
+  view->addAction(sticks_dock->toggleViewAction());
+  QAction* calibrate = file->addAction(tr("Calibrate &joystick..."));
+  connect(calibrate, &QAction::triggered, this, [this] {
+    if (!joystick_devices_->present()) {
+      event_log_->addEntry(kWarning, tr("no joystick to calibrate"));
+      return;
+    }
+    widgets::JoystickCalibrationDialog dialog(joystick_devices_, joystick_settings_, joystick_,
+                                              this);
+    dialog.exec();
+  });
+
   resize(1200, 800);
   inspection_->resize(1200, 800);
   UpdateTitle();
@@ -202,6 +255,45 @@ MainWindow::MainWindow(model::LinkClient* link, const ConnectionSettings& settin
 MainWindow::~MainWindow() {
   qApp->removeEventFilter(teleop_);
   if (layout_ == Layout::kTwoWindows) delete inspection_;  // a tab is deleted with the tabs
+}
+
+void MainWindow::OnJoystickAction(input::JoystickAction action) {
+  auto zoom = [this](int step) {
+    QComboBox* box = inspection_->aoiSizeBox();
+    box->setCurrentIndex(std::clamp(box->currentIndex() + step, 0, box->count() - 1));
+  };
+  switch (action) {
+    case input::JoystickAction::kCaptureStill:
+      inspection_->captureStillButton()->click();
+      break;
+    case input::JoystickAction::kToggleRecording:
+      inspection_->recordButton()->click();
+      break;
+    case input::JoystickAction::kZoomIn:  // presets run from the most zoomed in
+      zoom(-1);
+      break;
+    case input::JoystickAction::kZoomOut:
+      zoom(+1);
+      break;
+    case input::JoystickAction::kTakeControl:
+      link_->takeControl();
+      break;
+    case input::JoystickAction::kHold:
+      link_->hold();
+      break;
+    case input::JoystickAction::kTakeoff:
+      link_->takeoff();
+      break;
+    case input::JoystickAction::kLand:
+    case input::JoystickAction::kEmergencyLand:  // the protocol's land is the quickest descent
+      link_->land();
+      break;
+    case input::JoystickAction::kModeVelocity:
+    case input::JoystickAction::kModeVirtualPoint:
+      event_log_->addEntry(kWarning, tr("%1: not available from the OCU yet")
+                                         .arg(QString::fromUtf8(input::DisplayName(action))));
+      break;
+  }
 }
 
 void MainWindow::setLayout(Layout layout) {

@@ -6,11 +6,14 @@
 
 #include <QAction>
 #include <QMainWindow>
+#include <QSettings>
 #include <QTabWidget>
 #include <optional>
 
 #include "ocu/app/connection.h"
 #include "ocu/app/inspection_window.h"
+#include "ocu/input/joystick_devices.h"
+#include "ocu/input/joystick_teleop.h"
 #include "ocu/input/keyboard_teleop_filter.h"
 #include "ocu/model/alarm_model.h"
 #include "ocu/model/link_client.h"
@@ -23,6 +26,7 @@
 #include "ocu/widgets/parameters_panel.h"
 #include "ocu/widgets/polar_view.h"
 #include "ocu/widgets/vehicle_panel.h"
+#include "ocu/widgets/virtual_joystick.h"
 
 namespace kestrel::ocu::app {
 
@@ -44,6 +48,7 @@ class MainWindow : public QMainWindow {
   InspectionWindow* inspectionWindow() const { return inspection_; }
   widgets::ParametersPanel* parametersPanel() const { return parameters_panel_; }
   widgets::AlarmBanner* alarmBanner() const { return alarm_banner_; }
+  input::JoystickTeleop* joystick() const { return joystick_; }
   model::AlarmModel* alarms() const { return alarms_; }
   Layout layout() const { return layout_; }
   widgets::PolarView* polarView() const { return polar_view_; }
@@ -65,6 +70,7 @@ class MainWindow : public QMainWindow {
 
  private:
   void UpdateTitle();
+  void OnJoystickAction(input::JoystickAction action);
   void SaveLayout() const;
   void RestoreLayout();
 
@@ -87,6 +93,10 @@ class MainWindow : public QMainWindow {
   widgets::AlarmSoundPlayer* alarm_sound_;
   widgets::AlarmBanner* alarm_banner_;
   std::optional<Time> last_collision_;  // when the last collision status arrived
+  input::JoystickDevices* joystick_devices_;
+  QSettings* joystick_settings_;  // each device's calibration and mapping
+  input::JoystickTeleop* joystick_;
+  widgets::VirtualJoystick* virtual_joystick_;
 };
 
 }  // namespace kestrel::ocu::app
