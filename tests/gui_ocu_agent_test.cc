@@ -16,8 +16,8 @@
 #include <QElapsedTimer>
 #include <QImage>
 #include <QSettings>
-#include <QTabWidget>
 #include <QStatusBar>
+#include <QTabWidget>
 #include <QTemporaryDir>
 #include <QThread>
 #include <QTimer>
@@ -309,9 +309,9 @@ TEST_F(GuiOcuTest, BothWindowsShowTheAgentInTheTwin) {
   const std::string world = SourceDir() + "/resources/worlds/room.yaml";
   const uint16_t port = FreeUdpPort();
   ASSERT_NE(port, 0);
-  ChildProcess process({agent, "--sim", world, "--camera", "--port", std::to_string(port), "--key",
-                        key_path_},
-                       "gui_ocu_windows_test.agent.log");
+  ChildProcess process(
+      {agent, "--sim", world, "--camera", "--port", std::to_string(port), "--key", key_path_},
+      "gui_ocu_windows_test.agent.log");
   ASSERT_TRUE(process.started());
   ASSERT_TRUE(OpenWindow(port)) << "agent log:\n" << process.LogTail();
   ocu::app::InspectionWindow* inspection = window_->inspectionWindow();

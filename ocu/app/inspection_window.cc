@@ -1,5 +1,6 @@
 #include "ocu/app/inspection_window.h"
 
+#include <QCheckBox>
 #include <QComboBox>
 #include <QDateTime>
 #include <QHBoxLayout>
@@ -44,6 +45,9 @@ InspectionWindow::InspectionWindow(model::LinkClient* link, QWidget* parent)
   overview_view_->SetSelectionEnabled(true);
   detail_view_->SetClock(clock);
   detail_view_->SetCaption(tr("DETAIL (stabilized)"));
+  // Inside a dark boiler the frames are dim: shown stretched unless the inspector wants them raw.
+  overview_view_->SetAutoLevels(true);
+  detail_view_->SetAutoLevels(true);
   for (const AoiSizePreset& p : AoiSizePresets()) aoi_size_box_->addItem(tr(p.label));
   aoi_size_box_->setCurrentIndex(kDefaultAoiSize);
   aoi_size_box_->setToolTip(tr("The detail's size on the sensor"));
@@ -61,6 +65,14 @@ InspectionWindow::InspectionWindow(model::LinkClient* link, QWidget* parent)
   controls->addWidget(new QLabel(tr("AOI size:")));
   controls->addWidget(aoi_size_box_);
   controls->addWidget(clear_aoi_button_);
+  auto* levels = new QCheckBox(tr("Auto levels"));
+  levels->setChecked(true);
+  levels->setToolTip(tr("Stretch the brightness for display (recordings are untouched)"));
+  connect(levels, &QCheckBox::toggled, this, [this](bool on) {
+    overview_view_->SetAutoLevels(on);
+    detail_view_->SetAutoLevels(on);
+  });
+  controls->addWidget(levels);
   controls->addStretch();
   auto* status = new QHBoxLayout;
   for (QLabel* label : {interleave_label_, rates_label_, link_label_, aoi_label_, recording_label_,

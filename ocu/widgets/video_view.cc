@@ -5,6 +5,7 @@
 #include <QPen>
 #include <QTouchEvent>
 #include <algorithm>
+#include <array>
 #include <chrono>
 
 namespace kestrel::ocu::widgets {
@@ -36,6 +37,47 @@ void VideoView::SetCaption(const QString& caption) {
   update();
 }
 
+QImage VideoView::StretchLevels(const QImage& image) {
+  // The 1st and 99th percentile of the brightness become black and white: a dark boiler wall
+  // under a weak lamp shows its texture, and a few glints do not decide the scale.
+  const QImage rgb = image.convertToFormat(QImage::Format_RGB32);
+  std::array<uint32_t, 256> histogram{};
+  for (int y = 0; y < rgb.height(); ++y) {
+    const QRgb* row = reinterpret_cast<const QRgb*>(rgb.constScanLine(y));
+    for (int x = 0; x < rgb.width(); ++x) ++histogram[qGray(row[x])];
+  }
+  const uint64_t total = static_cast<uint64_t>(rgb.width()) * rgb.height();
+  int low = 0, high = 255;
+  uint64_t seen = 0;
+  for (int v = 0; v < 256; ++v) {
+    seen += histogram[v];
+    if (seen <= total / 100) low = v;
+    if (seen < total - total / 100) high = v + 1;
+  }
+  high = std::min(high, 255);
+  if (high - low < 8) return image;  // nearly uniform: stretching would only show noise
+  std::array<uint8_t, 256> lut{};
+  for (int v = 0; v < 256; ++v) {
+    lut[v] = static_cast<uint8_t>(std::clamp((v - low) * 255 / (high - low), 0, 255));
+  }
+  QImage out(rgb.size(), QImage::Format_RGB32);
+  for (int y = 0; y < rgb.height(); ++y) {
+    const QRgb* in = reinterpret_cast<const QRgb*>(rgb.constScanLine(y));
+    QRgb* o = reinterpret_cast<QRgb*>(out.scanLine(y));
+    for (int x = 0; x < rgb.width(); ++x) {
+      o[x] = qRgb(lut[qRed(in[x])], lut[qGreen(in[x])], lut[qBlue(in[x])]);
+    }
+  }
+  return out;
+}
+
+void VideoView::SetAutoLevels(bool enabled) {
+  auto_levels_ = enabled;
+  display_ = auto_levels_ && !image_.isNull() ? StretchLevels(image_) : image_;
+  scaled_ = QPixmap();
+  update();
+}
+
 void VideoView::SetFrame(const protocol::VideoFrame& frame) {
   frame_ = frame;
   last_frame_time_ = clock_();
@@ -51,6 +93,7 @@ void VideoView::SetFrame(const protocol::VideoFrame& frame) {
             .arg(frame.encoding == protocol::VideoEncoding::kPng ? QStringLiteral("PNG")
                                                                  : QStringLiteral("JPEG"));
   }
+  display_ = auto_levels_ && !image_.isNull() ? StretchLevels(image_) : image_;
   if (frame.mode == protocol::VideoMode::kOverview) {
     mapping_ = model::OverviewSensorMapping::FromFrame(frame);
     if (status_) SetCameraStatus(*status_);
@@ -237,7 +280,7 @@ void VideoView::paintEvent(QPaintEvent*) {
     const QSize target = box.size().toSize();
     if (scaled_.size() != target) {
       scaled_ = QPixmap::fromImage(
-          image_.scaled(target, Qt::IgnoreAspectRatio, Qt::SmoothTransformation));
+          display_.scaled(target, Qt::IgnoreAspectRatio, Qt::SmoothTransformation));
     }
     painter.drawPixmap(box.topLeft(), scaled_);
   }

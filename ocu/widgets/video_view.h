@@ -48,6 +48,13 @@ class VideoView : public QWidget {
   // Sets the caption drawn in the top-left corner ("OVERVIEW", "DETAIL").
   void SetCaption(const QString& caption);
 
+  // Shows the frames with their brightness stretched (display only: image() stays the frame's).
+  void SetAutoLevels(bool enabled);
+  bool autoLevels() const { return auto_levels_; }
+  // Returns image with its 1st..99th brightness percentiles stretched to black..white (unchanged
+  // when nearly uniform).
+  static QImage StretchLevels(const QImage& image);
+
   // Shows frame, decoding its image now; an undecodable frame shows why instead.
   void SetFrame(const protocol::VideoFrame& frame);
   // Takes the tracked AOI from status (sensor pixels, drawn on the overview's image).
@@ -65,6 +72,8 @@ class VideoView : public QWidget {
   bool stale() const { return stale_; }
   QString notice() const { return notice_; }
   const QImage& image() const { return image_; }
+  // What is drawn: image(), or its stretched levels.
+  const QImage& displayImage() const { return display_; }
   const std::optional<protocol::VideoFrame>& frame() const { return frame_; }
   // The tracked AOI, the rectangle being drawn and the one awaiting the agent's answer, in image
   // coordinates (QPainter's: the image spans [0, width] × [0, height]).
@@ -105,6 +114,8 @@ class VideoView : public QWidget {
 
   std::optional<protocol::VideoFrame> frame_;
   QImage image_;
+  QImage display_;  // image_ as drawn (levels stretched when auto_levels_)
+  bool auto_levels_ = false;
   QString decode_error_;
   QPixmap scaled_;  // image_ scaled to the widget, rebuilt on a new frame or a resize
   std::optional<Time> last_frame_time_;

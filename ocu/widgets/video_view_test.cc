@@ -235,6 +235,29 @@ TEST_F(VideoViewTest, AnUndecodableFrameIsShownAsSuchAndCannotBeSelectedOn) {
   EXPECT_EQ(spy.count(), 0);
 }
 
+// Auto levels stretch a dim frame to the full range for display, and leave the frame itself.
+TEST(VideoViewLevelsTest, ADimFrameIsStretchedForDisplayOnly) {
+  QImage dim(64, 48, QImage::Format_Grayscale8);  // gray levels 10..29
+  for (int y = 0; y < dim.height(); ++y) {
+    uchar* row = dim.scanLine(y);
+    for (int x = 0; x < dim.width(); ++x) row[x] = static_cast<uchar>(10 + (x * 20) / dim.width());
+  }
+  const QImage stretched = VideoView::StretchLevels(dim);
+  int lo = 255, hi = 0;
+  for (int y = 0; y < stretched.height(); ++y) {
+    for (int x = 0; x < stretched.width(); ++x) {
+      lo = std::min(lo, qGray(stretched.pixel(x, y)));
+      hi = std::max(hi, qGray(stretched.pixel(x, y)));
+    }
+  }
+  EXPECT_LE(lo, 16);
+  EXPECT_GE(hi, 240);
+  // Uniform: nothing to stretch, returned as it is.
+  QImage flat(32, 32, QImage::Format_Grayscale8);
+  flat.fill(40);
+  EXPECT_EQ(VideoView::StretchLevels(flat), flat);
+}
+
 }  // namespace
 }  // namespace kestrel::ocu::widgets
 
