@@ -24,7 +24,7 @@ add_library(kestrel_agent_link link/operator_link.cc)
 target_include_directories(kestrel_agent_link PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(kestrel_agent_link PUBLIC kestrel_protocol)
 
-add_library(kestrel_agent_core app/agent.cc app/agent_camera.cc app/agent_safety.cc app/estimate_log.cc app/executors.cc app/loop_counters.cc app/mission_executor.cc
+add_library(kestrel_agent_core app/agent.cc app/agent_camera.cc app/agent_map.cc app/agent_safety.cc app/estimate_log.cc app/executors.cc app/loop_counters.cc app/mission_executor.cc
             app/parameters.cc app/run_report.cc)
 target_include_directories(kestrel_agent_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(kestrel_agent_core PUBLIC KESTREL_RESOURCE_DIR="${PROJECT_SOURCE_DIR}/resources")

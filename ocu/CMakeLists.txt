@@ -111,3 +111,4 @@ include(video.cmake)     # kestrel_ocu_video: the overview and detail streams, A
 include(alarms.cmake)    # kestrel_ocu_alarms: alarm state machine, banner, sounds
 include(joystick.cmake)  # kestrel_ocu_joystick: SDL2 joysticks, calibration, virtual joystick
 include(map3d.cmake)     # kestrel_ocu_map3d: the VTK 3D view of the map
+include(replay.cmake)  # kestrel_ocu_replay: recording the received session and replaying it

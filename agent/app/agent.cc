@@ -49,6 +49,7 @@ std::unique_ptr<Agent> Agent::Create(const AgentSetup& setup, ParamStore params,
   ls.z_m = start.position_world.z();
   ls.landed = start.on_ground;
   a->localization_ = std::make_unique<slam::Localization>(lo, ls, setup.seed);
+  a->map_stream_ = std::make_unique<MapStream>(MapStreamOptionsFor(lo));
   a->start_position_m_ = start.position_world;
   a->start_yaw_rad_ = start.yaw_rad;
   try {
@@ -201,6 +202,7 @@ void Agent::Tick(Time now) {
   ForwardModeEvents(now);
   PublishCollision(now, ForwardCollisionAlarms(now));
   ServiceCamera(now);
+  ServiceMap(now);
   CompareWithTruth(now);
   if (now >= next_telemetry_) {
     PublishTelemetry(now);
@@ -289,6 +291,7 @@ void Agent::ReadSensors(Time now) {
     last_scan_id_ = scan->scan_id;
     localization_->AddScan(*scan);
     PublishScan(*scan, now);
+    latest_scan_ = std::move(*scan);
   }
   if (std::optional<slam::SlamHealth> change = localization_->TakeStateChange()) {
     // Never a silent jump: the operator hears of every change, with its reason.

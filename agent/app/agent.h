@@ -10,6 +10,7 @@
 #include <optional>
 #include <string>
 
+#include "agent/app/agent_map.h"
 #include "agent/app/estimate_log.h"
 #include "agent/app/mission_executor.h"
 #include "agent/app/parameters.h"
@@ -124,6 +125,8 @@ class Agent : public link::OperatorHandler {
   // Problems met while running (the truth log failing), for the report; empty when none.
   const std::string& run_error() const { return run_error_; }
   const link::OperatorLink& operator_link() const { return *link_; }
+  // The map as sent to the OCUs.
+  const MapStream& map_stream() const { return *map_stream_; }
   const ParamStore& params() const { return params_; }
   RunFigures figures() const;
 
@@ -169,6 +172,9 @@ class Agent : public link::OperatorHandler {
   // world_T_camera from this tick's estimate and the head's tilt.
   Eigen::Isometry3d CameraPoseEstimate() const;
   safety::CollisionOptions CollisionOptionsFromParams() const;
+  // Sends the OCUs a MapUpdate when one is due: the cloud's new points or a slice resent, with the
+  // latest scan's wall lines (agent_map.cc).
+  void ServiceMap(Time now);
   safety::FailsafeOptions FailsafeOptionsFromParams() const;
 
   AgentSetup setup_;
@@ -188,6 +194,9 @@ class Agent : public link::OperatorHandler {
   slam::PoseEstimate estimate_;  // this tick's
   Eigen::Vector3d start_position_m_ = Eigen::Vector3d::Zero();
   double start_yaw_rad_ = 0;
+  std::unique_ptr<MapStream> map_stream_;
+  size_t map_cloud_points_seen_ = 0;
+  std::optional<drivers::RangeScan> latest_scan_;  // for the wall lines sent with the map
   std::unique_ptr<safety::CollisionGuard> guard_;
   safety::LimitResult last_limit_;
   uint64_t limited_ticks_ = 0;

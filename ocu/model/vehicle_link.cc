@@ -1,5 +1,7 @@
 #include "ocu/model/vehicle_link.h"
 
+#include <algorithm>
+
 namespace kestrel::ocu::model {
 namespace {
 
@@ -86,6 +88,8 @@ PollChanges VehicleLink::Poll(Time now) {
     } else if (auto* cs = std::get_if<protocol::CameraStatus>(&r.message)) {
       camera_ = std::move(*cs);
       changes.camera = true;
+    } else if (auto* mu = std::get_if<protocol::MapUpdate>(&r.message)) {
+      OnMapUpdate(*mu, &changes);
     } else if (auto* e = std::get_if<protocol::Event>(&r.message)) {
       protocol::CommandAck ack;
       ack.result = protocol::AckResult::kAccepted;
@@ -106,6 +110,46 @@ PollChanges VehicleLink::Poll(Time now) {
     params_changed_ = false;
   }
   return changes;
+}
+
+void VehicleLink::OnMapUpdate(protocol::MapUpdate& m, PollChanges* changes) {
+  std::string problem = protocol::MapUpdateProblem(m);
+  if (problem.empty() && m.epoch == map_cloud_.epoch && m.update_id <= map_last_update_id_) {
+    problem = "stale: update " + std::to_string(m.update_id) + " after " +
+              std::to_string(map_last_update_id_);
+  }
+  if (!problem.empty()) {
+    ++map_cloud_.rejected;
+    map_cloud_.last_error = problem;
+    if (log_) log_("map update rejected: " + problem);
+    return;
+  }
+  if (m.epoch != map_cloud_.epoch) {  // the agent's map started over (it restarted)
+    MapCloud fresh;
+    fresh.epoch = m.epoch;
+    fresh.rejected = map_cloud_.rejected;
+    fresh.last_error = std::move(map_cloud_.last_error);
+    map_cloud_ = std::move(fresh);
+    map_have_.clear();
+    changes->map_cloud = true;
+  }
+  map_last_update_id_ = m.update_id;
+  ++map_cloud_.updates;
+  map_cloud_.agent_points = m.cloud_points;
+  const size_t kept = std::min<size_t>(m.cloud_points, options_.max_map_points);
+  map_cloud_.dropped = m.cloud_points - kept;
+  if (map_have_.size() < kept) map_have_.resize(kept, false);
+  for (size_t i = 0; i < m.points.size(); ++i) {
+    const size_t index = size_t{m.first_index} + i;
+    if (index >= kept) break;
+    if (map_have_[index]) continue;
+    map_have_[index] = true;
+    map_cloud_.points.push_back(m.points[i]);
+    changes->map_cloud = true;
+  }
+  wall_lines_ = std::move(m.walls);
+  wall_lines_time_us_ = m.time_us;
+  changes->wall_lines = true;
 }
 
 std::vector<protocol::Event> VehicleLink::EventsSince(uint64_t* seen) const {

@@ -22,6 +22,7 @@ struct VehicleLinkOptions {
   uint16_t bind_port = 0;              // 0: any free port
   protocol::EndpointOptions endpoint;  // direction is forced to OCU-to-agent
   size_t max_events = 500;             // events kept for the log
+  size_t max_map_points = 2000000;     // the wall cloud kept (12 MB); points beyond are counted
 };
 
 // What changed during one Poll.
@@ -32,9 +33,26 @@ struct PollChanges {
   bool collision = false;
   bool events = false;
   bool params = false;
-  bool overview = false;  // a new overview frame
-  bool detail = false;    // a new detail frame
-  bool camera = false;    // a new CameraStatus
+  bool overview = false;    // a new overview frame
+  bool detail = false;      // a new detail frame
+  bool camera = false;      // a new CameraStatus
+  bool map_cloud = false;   // wall cloud points added, or a new epoch (the cloud starts over)
+  bool wall_lines = false;  // the latest scan's wall lines
+};
+
+// The agent's wall cloud as received (MapUpdate): its points in the order they arrived (the log's
+// gaps fill in later, out of order) and how much of the agent's log they cover.
+struct MapCloud {
+  uint32_t epoch = 0;  // 0 until the first update
+  std::vector<protocol::MapPoint> points;
+  uint32_t agent_points = 0;  // in the agent's log at its latest update
+  uint64_t updates = 0;       // accepted in this epoch
+  uint64_t rejected = 0;      // malformed or stale updates, all epochs
+  uint64_t dropped = 0;       // points of the agent's log beyond max_map_points, never kept
+  std::string last_error;     // why the last rejected update was rejected
+
+  // Points of the agent's log not received yet (lost, or not resent yet), counting the dropped.
+  size_t missing() const { return agent_points > points.size() ? agent_points - points.size() : 0; }
 };
 
 // Sum of a per-channel rate (bytes/s), for displays that show one figure.
@@ -98,6 +116,12 @@ class VehicleLink {
   uint64_t overviews_received() const { return overviews_received_; }
   uint64_t details_received() const { return details_received_; }
   const std::map<std::string, protocol::ParamInfo>& params() const { return params_; }
+  // The accumulated wall cloud (world frame); a consumer that drew the first n points appends the
+  // rest, and starts over when the epoch changes.
+  const MapCloud& map_cloud() const { return map_cloud_; }
+  // The latest scan's wall lines (vehicle frame) and that scan's time; empty before the first map.
+  const std::vector<protocol::WallLine>& wall_lines() const { return wall_lines_; }
+  uint64_t wall_lines_time_us() const { return wall_lines_time_us_; }
   // The link to the agent as this OCU sees it.
   const protocol::PeerStatus& status() const;
   protocol::LinkState state() const { return status().state; }
@@ -127,8 +151,16 @@ class VehicleLink {
   std::optional<protocol::CameraStatus> camera_;
   uint64_t overviews_received_ = 0;
   uint64_t details_received_ = 0;
+  // Adds a map update to the cloud, or rejects it (logged, counted) when malformed or stale.
+  void OnMapUpdate(protocol::MapUpdate& m, PollChanges* changes);
+
   std::map<std::string, protocol::ParamInfo> params_;
   bool params_changed_ = false;
+  MapCloud map_cloud_;
+  std::vector<bool> map_have_;  // by log index: received
+  uint32_t map_last_update_id_ = 0;
+  std::vector<protocol::WallLine> wall_lines_;
+  uint64_t wall_lines_time_us_ = 0;
   uint64_t scans_received_ = 0;
   uint64_t telemetry_received_ = 0;
   uint64_t events_received_ = 0;

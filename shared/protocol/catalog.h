@@ -31,6 +31,7 @@ enum class Delivery : uint8_t { kPlain, kRequest, kResponse };
   X(CollisionStatus, 6, kTelemetry, kPlain)    \
   X(VideoFrame, 7, kBulk, kPlain)              \
   X(CameraStatus, 8, kTelemetry, kPlain)       \
+  X(MapUpdate, 9, kBulk, kPlain)               \
   X(Command, 16, kControl, kRequest)           \
   X(CommandAck, 17, kControl, kResponse)       \
   X(Event, 18, kControl, kRequest)             \

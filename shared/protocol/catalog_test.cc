@@ -205,6 +205,22 @@ void Compare(const CameraStatus& a, const CameraStatus& b, FieldDiff& d) {
   d("record_errors", a.record_errors, b.record_errors);
   d("last_error", a.last_error, b.last_error);
 }
+void Compare(const MapUpdate& a, const MapUpdate& b, FieldDiff& d) {
+  d("time_us", a.time_us, b.time_us);
+  d("epoch", a.epoch, b.epoch);
+  d("update_id", a.update_id, b.update_id);
+  d("cloud_points", a.cloud_points, b.cloud_points);
+  d("first_index", a.first_index, b.first_index);
+  d("points.size", a.points.size(), b.points.size());
+  for (size_t i = 0; i < std::min(a.points.size(), b.points.size()); ++i) {
+    d("points[" + std::to_string(i) + "]", a.points[i].position_cm, b.points[i].position_cm);
+  }
+  d("walls.size", a.walls.size(), b.walls.size());
+  for (size_t i = 0; i < std::min(a.walls.size(), b.walls.size()); ++i) {
+    d("walls[" + std::to_string(i) + "].start_m", a.walls[i].start_m, b.walls[i].start_m);
+    d("walls[" + std::to_string(i) + "].end_m", a.walls[i].end_m, b.walls[i].end_m);
+  }
+}
 void Compare(const CameraCommand& a, const CameraCommand& b, FieldDiff& d) {
   d("command_id", a.command_id, b.command_id);
   d("type", a.type, b.type);
@@ -529,7 +545,7 @@ TEST(CatalogDecodeTest, CommandType99IsBadValue) {
 
 TEST(CatalogDecodeTest, UnknownIdIsReported) {
   for (uint16_t id :
-       {uint16_t{0}, uint16_t{9}, uint16_t{15}, uint16_t{23}, kFragmentId, uint16_t{0xFFFF}}) {
+       {uint16_t{0}, uint16_t{10}, uint16_t{15}, uint16_t{23}, kFragmentId, uint16_t{0xFFFF}}) {
     Bytes bytes = {static_cast<uint8_t>(id & 0xFF), static_cast<uint8_t>(id >> 8), 1, 2, 3};
     const DecodeResult r = Decode(bytes);
     EXPECT_TRUE(r.unknown_id) << id;
@@ -556,6 +572,7 @@ TEST(CatalogTest, TableMatchesTheDocumentedCatalog) {
       {6, Channel::kTelemetry, Delivery::kPlain, "CollisionStatus"},
       {7, Channel::kBulk, Delivery::kPlain, "VideoFrame"},
       {8, Channel::kTelemetry, Delivery::kPlain, "CameraStatus"},
+      {9, Channel::kBulk, Delivery::kPlain, "MapUpdate"},
       {16, Channel::kControl, Delivery::kRequest, "Command"},
       {17, Channel::kControl, Delivery::kResponse, "CommandAck"},
       {18, Channel::kControl, Delivery::kRequest, "Event"},
@@ -648,6 +665,100 @@ TEST(LaserScanTest, RangeMetersDecodesAndFlagsUnusableBeams) {
     scan.ranges_mm = {LaserScan::EncodeRange(r, 30.0f)};
     EXPECT_NEAR(*scan.RangeMeters(0), r, 0.0005f);
   }
+}
+
+TEST(CatalogGoldenTest, MapUpdateWithOnePointAndOneWall) {
+  MapUpdate m;
+  m.time_us = 1000000;
+  m.epoch = 0x01020304;
+  m.update_id = 5;
+  m.cloud_points = 9;
+  m.first_index = 8;
+  MapPoint p;
+  p.position_cm[0] = -1;
+  p.position_cm[1] = 256;
+  p.position_cm[2] = 3;
+  m.points = {p};
+  WallLine w;
+  w.start_m[0] = 1.0f;
+  w.start_m[1] = -2.0f;
+  w.end_m[0] = 0.5f;
+  w.end_m[1] = 4.0f;
+  m.walls = {w};
+  const Bytes expected = {
+      0x09, 0x00,                                      // id 9
+      0x40, 0x42, 0x0F, 0x00, 0x00, 0x00, 0x00, 0x00,  // time_us 1000000
+      0x04, 0x03, 0x02, 0x01,                          // epoch
+      0x05, 0x00, 0x00, 0x00,                          // update_id
+      0x09, 0x00, 0x00, 0x00,                          // cloud_points
+      0x08, 0x00, 0x00, 0x00,                          // first_index
+      0x01, 0x00, 0x00, 0x00,                          // u32 point count
+      0xFF, 0xFF, 0x00, 0x01, 0x03, 0x00,              // -1, 256, 3 cm
+      0x01, 0x00, 0x00, 0x00,                          // u32 wall count
+      0x00, 0x00, 0x80, 0x3F, 0x00, 0x00, 0x00, 0xC0,  // start 1.0f, -2.0f
+      0x00, 0x00, 0x00, 0x3F, 0x00, 0x00, 0x80, 0x40,  // end 0.5f, 4.0f
+  };
+  EXPECT_EQ(Encode(m), expected);
+  EXPECT_TRUE(Diff(m, Decode(expected).message).differing().empty());
+}
+
+TEST(MapUpdateTest, RoundTripsAFullUpdateInTwentyTwoFragments) {
+  const MapUpdate m = testing::SampleMapUpdate(4096);  // the agent's most points per update
+  const Bytes encoded = Encode(m);
+  EXPECT_EQ(encoded.size(), 2u + 8 + 4 * 4 + 4 + 4096 * 6 + 4 + 2 * 16);
+  EXPECT_EQ((encoded.size() + 1153) / 1154, 22u);  // fragments of a 1200-byte datagram
+  const DecodeResult decoded = Decode(encoded);
+  ASSERT_EQ(decoded.error, DecodeError::kNone);
+  EXPECT_TRUE(Diff(m, decoded.message).differing().empty());
+  EXPECT_EQ(MapUpdateProblem(std::get<MapUpdate>(decoded.message)), "");
+}
+
+TEST(MapUpdateTest, DecodeRefusesPointCountsThePayloadCannotHold) {
+  const MapUpdate m = testing::SampleMapUpdate(2);
+  const Bytes good = Encode(m);
+  const size_t count_offset = 2 + 8 + 4 * 4;
+  for (uint32_t count : {3u, 1000u, 0xFFFFFFFFu}) {
+    Bytes bad = good;
+    std::memcpy(bad.data() + count_offset, &count, 4);
+    const DecodeResult r = Decode(bad);
+    EXPECT_EQ(r.error, DecodeError::kBadLength) << count;
+    EXPECT_TRUE(std::holds_alternative<std::monostate>(r.message));
+  }
+}
+
+TEST(MapUpdateTest, ProblemNamesWhatIsInconsistent) {
+  EXPECT_EQ(MapUpdateProblem(testing::SampleMapUpdate()), "");
+  MapUpdate m = testing::SampleMapUpdate(3);
+  m.epoch = 0;
+  EXPECT_EQ(MapUpdateProblem(m), "epoch 0");
+  m = testing::SampleMapUpdate(3);
+  m.update_id = 0;
+  EXPECT_EQ(MapUpdateProblem(m), "update id 0");
+  m = testing::SampleMapUpdate(3);
+  m.cloud_points = m.first_index + 2;
+  EXPECT_EQ(MapUpdateProblem(m), "points [1000, 1003) beyond the 1002 of the cloud");
+  m.first_index = 0xFFFFFFFF;  // first_index + size would wrap in 32 bits
+  m.cloud_points = 0xFFFFFFFF;
+  EXPECT_EQ(MapUpdateProblem(m),
+            "points [4294967295, 4294967298) beyond the 4294967295 of the cloud");
+  m = testing::SampleMapUpdate(0);
+  m.first_index = m.cloud_points;  // an empty range at the end: the lines alone
+  EXPECT_EQ(MapUpdateProblem(m), "");
+  m.walls[1].end_m[0] = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_EQ(MapUpdateProblem(m), "wall line 1 not finite");
+}
+
+TEST(MapUpdateTest, PointsFromMetersRoundToCentimetresWithinRange) {
+  const std::optional<MapPoint> p = MapPoint::FromMeters(1.234f, -0.005f, 327.67f);
+  ASSERT_TRUE(p);
+  EXPECT_EQ(p->position_cm[0], 123);
+  EXPECT_EQ(p->position_cm[1], -1);  // rounded half away from zero
+  EXPECT_EQ(p->position_cm[2], 32767);
+  EXPECT_FLOAT_EQ(p->x_m(), 1.23f);
+  EXPECT_FALSE(MapPoint::FromMeters(327.68f, 0, 0));
+  EXPECT_FALSE(MapPoint::FromMeters(0, -327.7f, 0));
+  EXPECT_FALSE(MapPoint::FromMeters(0, 0, std::numeric_limits<float>::quiet_NaN()));
+  EXPECT_FALSE(MapPoint::FromMeters(std::numeric_limits<float>::infinity(), 0, 0));
 }
 
 }  // namespace

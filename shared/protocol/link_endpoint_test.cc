@@ -529,7 +529,7 @@ TEST(LinkEndpointTest, AuthenticButMalformedPayloadsAreRejectedByReason) {
   };
   deliver(Channel::kBulk, EncodeToBytes(testing::SampleTelemetry()));
   EXPECT_EQ(Rejected(link.agent(), RejectReason::kWrongChannel), 1u);
-  deliver(Channel::kControl, Bytes{0x09, 0x00, 1, 2});
+  deliver(Channel::kControl, Bytes{0x0A, 0x00, 1, 2});
   EXPECT_EQ(Rejected(link.agent(), RejectReason::kUnknownMessage), 1u);
   Bytes command = EncodeToBytes(testing::SampleCommand());
   deliver(Channel::kControl, Bytes(command.begin(), command.end() - 1));

@@ -200,4 +200,35 @@ std::optional<float> LaserScan::RangeMeters(size_t i) const {
   return static_cast<float>(v) * 0.001f;
 }
 
+std::optional<MapPoint> MapPoint::FromMeters(float x_m, float y_m, float z_m) {
+  MapPoint p;
+  const float meters[3] = {x_m, y_m, z_m};
+  for (int i = 0; i < 3; ++i) {
+    const float cm = std::round(meters[i] * 100.0f);
+    // NaN fails both comparisons.
+    if (!(cm >= std::numeric_limits<int16_t>::min() && cm <= std::numeric_limits<int16_t>::max())) {
+      return std::nullopt;
+    }
+    p.position_cm[i] = static_cast<int16_t>(cm);
+  }
+  return p;
+}
+
+std::string MapUpdateProblem(const MapUpdate& m) {
+  if (m.epoch == 0) return "epoch 0";
+  if (m.update_id == 0) return "update id 0";
+  if (m.first_index > m.cloud_points || m.points.size() > m.cloud_points - m.first_index) {
+    return "points [" + std::to_string(m.first_index) + ", " +
+           std::to_string(uint64_t{m.first_index} + m.points.size()) + ") beyond the " +
+           std::to_string(m.cloud_points) + " of the cloud";
+  }
+  for (size_t i = 0; i < m.walls.size(); ++i) {
+    const WallLine& w = m.walls[i];
+    for (float v : {w.start_m[0], w.start_m[1], w.end_m[0], w.end_m[1]}) {
+      if (!std::isfinite(v)) return "wall line " + std::to_string(i) + " not finite";
+    }
+  }
+  return "";
+}
+
 }  // namespace kestrel::protocol

@@ -350,6 +350,65 @@ struct CameraStatus {
   }
 };
 
+// One point of the wall cloud: a voxel's mean, world frame, in centimetres (±327 m around the
+// world origin, well beyond any confined space).
+struct MapPoint {
+  int16_t position_cm[3] = {0, 0, 0};
+
+  // Returns the point for a position in metres, or nothing when it is not finite or out of range.
+  static std::optional<MapPoint> FromMeters(float x_m, float y_m, float z_m);
+  float x_m() const { return position_cm[0] * 0.01f; }
+  float y_m() const { return position_cm[1] * 0.01f; }
+  float z_m() const { return position_cm[2] * 0.01f; }
+
+  template <class S, class F>
+  static void Fields(S& s, F& f) {
+    f(s.position_cm);
+  }
+};
+
+// A wall extracted from the latest scan: its end points in the vehicle frame (x forward, y left,
+// levelled: the horizontal plane of the laser), metres, in beam order.
+struct WallLine {
+  float start_m[2] = {0, 0};
+  float end_m[2] = {0, 0};
+
+  template <class S, class F>
+  static void Fields(S& s, F& f) {
+    f(s.start_m);
+    f(s.end_m);
+  }
+};
+
+// The map, sent by the agent at a low rate (2 Hz). The agent keeps its wall cloud as a log that
+// only grows, each voxel logged once when first seen; an update carries one contiguous range of the
+// log (the new points, or a slice of the old ones that the agent resends in turn so that an OCU
+// that joined late or lost an update fills its gaps) and the latest scan's wall lines. BULK.
+struct MapUpdate {
+  uint64_t time_us = 0;       // vehicle time of the scan the wall lines come from
+  uint32_t epoch = 0;         // the log's identity, random and non-zero: a new one starts over
+  uint32_t update_id = 0;     // per epoch, from 1, increasing: a lower or repeated one is stale
+  uint32_t cloud_points = 0;  // points in the log when sent: what a complete copy holds
+  uint32_t first_index = 0;   // log index of points[0]
+  std::vector<MapPoint> points;
+  std::vector<WallLine> walls;
+
+  template <class S, class F>
+  static void Fields(S& s, F& f) {
+    f(s.time_us);
+    f(s.epoch);
+    f(s.update_id);
+    f(s.cloud_points);
+    f(s.first_index);
+    f(s.points);
+    f(s.walls);
+  }
+};
+
+// Returns what is inconsistent in a decoded MapUpdate (a zero epoch or update id, a range beyond
+// cloud_points, a wall end point that is not finite), or "" when nothing is.
+std::string MapUpdateProblem(const MapUpdate& m);
+
 enum class CameraCommandType : uint8_t {
   kSelectAoi = 0,       // the object inside rect_px (overview pixels) becomes the detail's target
   kClearAoi = 1,        // overview only

@@ -255,6 +255,32 @@ inline protocol::CameraStatus SampleCameraStatus() {
   return m;
 }
 
+// A map update of `points` points (a ramp through the log's range) and two wall lines.
+inline protocol::MapUpdate SampleMapUpdate(size_t points = 3) {
+  protocol::MapUpdate m;
+  m.time_us = 44444444ull;
+  m.epoch = 0xC0FFEE01u;
+  m.update_id = 17;
+  m.first_index = 1000;
+  m.cloud_points = static_cast<uint32_t>(m.first_index + points + 50);
+  for (size_t i = 0; i < points; ++i) {
+    protocol::MapPoint p;
+    p.position_cm[0] = static_cast<int16_t>(-300 + static_cast<int>(i));
+    p.position_cm[1] = static_cast<int16_t>(150 - 2 * static_cast<int>(i));
+    p.position_cm[2] = static_cast<int16_t>(25 + static_cast<int>(i % 400));
+    m.points.push_back(p);
+  }
+  for (int i = 0; i < 2; ++i) {
+    protocol::WallLine w;
+    w.start_m[0] = 1.5f + static_cast<float>(i);
+    w.start_m[1] = -2.0f;
+    w.end_m[0] = 1.5f + static_cast<float>(i);
+    w.end_m[1] = 2.25f;
+    m.walls.push_back(w);
+  }
+  return m;
+}
+
 inline protocol::CameraCommand SampleCameraCommand() {
   protocol::CameraCommand m;
   m.command_id = 4242;
@@ -284,6 +310,7 @@ inline std::vector<protocol::Message> SampleMessages() {
           SampleCollisionStatus(),
           SampleVideoFrame(),
           SampleCameraStatus(),
+          SampleMapUpdate(),
           SampleCommand(),
           SampleCommandAck(),
           SampleEvent(),
