@@ -62,7 +62,8 @@ add_library(kestrel_ocu_app
 )
 set_target_properties(kestrel_ocu_app PROPERTIES AUTOMOC ON)
 target_link_libraries(kestrel_ocu_app PUBLIC kestrel_ocu_widgets kestrel_ocu_input kestrel_ocu_model
-                      kestrel_ocu_video kestrel_ocu_alarms kestrel_ocu_joystick)
+                      kestrel_ocu_video kestrel_ocu_alarms kestrel_ocu_joystick kestrel_ocu_map3d
+                      kestrel_ocu_replay)
 
 add_executable(kestrel-ocu app/main.cc)
 set_target_properties(kestrel-ocu PROPERTIES AUTOMOC ON)

@@ -5,6 +5,7 @@
 //
 // Run: xvfb-run -a -s "-screen 0 1280x1024x24" ./gui_ocu_agent_test   (from the build directory)
 
+#include <QVTKOpenGLNativeWidget.h>
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -14,9 +15,11 @@
 
 #include <QApplication>
 #include <QElapsedTimer>
+#include <QDockWidget>
 #include <QImage>
 #include <QSettings>
 #include <QStatusBar>
+#include <QSurfaceFormat>
 #include <QTabWidget>
 #include <QTemporaryDir>
 #include <QThread>
@@ -329,6 +332,21 @@ TEST_F(GuiOcuTest, BothWindowsShowTheAgentInTheTwin) {
   std::printf("screenshot: gui_ocu_inspection.png\n");
   const QImage overview = inspection->overviewView()->grab().toImage();
   EXPECT_GT(GrayLevels(overview), 40) << "the overview view looks blank";
+
+  // The 3D map: the agent's wall cloud arrives and is drawn.
+  auto* map_dock = window_->findChild<QDockWidget*>(QStringLiteral("mapDock"));
+  ASSERT_NE(map_dock, nullptr);
+  map_dock->show();
+  window_->resizeDocks({map_dock}, {560}, Qt::Horizontal);
+  ASSERT_TRUE(WaitUntil([this] { return window_->mapView()->cloudPoints() > 1000; }, 20000))
+      << "map points drawn: " << window_->mapView()->cloudPoints();
+  window_->mapView()->renderNow();
+  WaitUntil([] { return false; }, 300);
+  const QImage map = window_->mapView()->renderWidget()->grabFramebuffer();
+  EXPECT_TRUE(map.save(QStringLiteral("gui_ocu_map3d.png")));
+  std::printf("screenshot: gui_ocu_map3d.png\n");
+  EXPECT_GT(GrayLevels(map), 20) << "the 3D view looks blank";
+  window_->grab().save(QStringLiteral("gui_ocu_navigation_map3d.png"));
   ASSERT_TRUE(process.Running()) << "the agent exited:\n" << process.LogTail();
   process.Stop();
 #endif
@@ -410,6 +428,7 @@ TEST_F(GuiOcuTest, MainWindowShowsAFakeAgentsScan) {
 }  // namespace kestrel
 
 int main(int argc, char** argv) {
+  QSurfaceFormat::setDefaultFormat(QVTKOpenGLNativeWidget::defaultFormat());  // the 3D map
   QApplication app(argc, argv);
   // The windows remember their layout in QSettings: here in a directory of this run's own.
   QTemporaryDir settings_dir;

@@ -1,8 +1,11 @@
 // kestrel-ocu: the operator control unit. With --headless it runs a mission file without any
 // window; otherwise it opens the main window, connected directly when --key is given.
 
+#include <QVTKOpenGLNativeWidget.h>
+
 #include <QApplication>
 #include <QCoreApplication>
+#include <QSurfaceFormat>
 #include <QTimer>
 #include <cstdio>
 #include <cstdlib>
@@ -48,6 +51,8 @@ int RunGui(int argc, char** argv) {
                  "with --headless --mission FILE\n");
     return kestrel::ocu::app::kExitBadInput;
   }
+  // VTK's OpenGL widget (the 3D map) needs its surface format before the application exists.
+  QSurfaceFormat::setDefaultFormat(QVTKOpenGLNativeWidget::defaultFormat());
   QApplication app(argc, argv);
   QApplication::setApplicationName(QStringLiteral("kestrel-ocu"));
   const CommandLine cl = kestrel::ocu::app::ParseCommandLine(QCoreApplication::arguments());

@@ -4,7 +4,9 @@
 #include <QApplication>
 #include <QCloseEvent>
 #include <QComboBox>
+#include <QDateTime>
 #include <QDockWidget>
+#include <QFileDialog>
 #include <QGridLayout>
 #include <QGroupBox>
 #include <QLabel>
@@ -19,7 +21,11 @@
 #include <algorithm>
 
 #include "ocu/app/connect_dialog.h"
+#include "ocu/model/replay_agent.h"
 #include "ocu/widgets/joystick_calibration_dialog.h"
+#include "ocu/widgets/replay_controls.h"
+#include "shared/geometry/pinhole_camera.h"
+#include "shared/protocol/key_file.h"
 #include "shared/protocol/messages.h"
 
 namespace kestrel::ocu::app {
@@ -246,6 +252,32 @@ MainWindow::MainWindow(model::LinkClient* link, const ConnectionSettings& settin
     dialog.exec();
   });
 
+  // The 3D map in a dock: hidden until asked for (it is the costliest view to draw).
+  map_view_ = new widgets::MapView3D(this);
+  auto* map_dock = new QDockWidget(tr("3D map"), this);
+  map_dock->setObjectName(QStringLiteral("mapDock"));
+  map_dock->setWidget(map_view_);
+  addDockWidget(Qt::RightDockWidgetArea, map_dock);
+  map_dock->hide();
+  view->addAction(map_dock->toggleViewAction());
+  ConnectMap();
+
+  // Recording what the link received, and replaying a recording through the same windows.
+  recorder_ = new model::SessionRecorder(link_, this);
+  record_action_ = file->addAction(tr("&Record session..."));
+  record_action_->setCheckable(true);
+  connect(record_action_, &QAction::triggered, this, &MainWindow::ToggleSessionRecording);
+  connect(recorder_, &model::SessionRecorder::recordingChanged, record_action_,
+          &QAction::setChecked);
+  connect(recorder_, &model::SessionRecorder::errorOccurred, this, [this](const QString& why) {
+    event_log_->addEntry(kCritical, tr("session recording stopped: %1").arg(why));
+  });
+  QAction* replay_action = file->addAction(tr("Re&play session..."));
+  connect(replay_action, &QAction::triggered, this, &MainWindow::StartReplay);
+  stop_replay_action_ = file->addAction(tr("&Stop replay"));
+  stop_replay_action_->setEnabled(false);
+  connect(stop_replay_action_, &QAction::triggered, this, &MainWindow::StopReplay);
+
   resize(1200, 800);
   inspection_->resize(1200, 800);
   UpdateTitle();
@@ -255,6 +287,175 @@ MainWindow::MainWindow(model::LinkClient* link, const ConnectionSettings& settin
 MainWindow::~MainWindow() {
   qApp->removeEventFilter(teleop_);
   if (layout_ == Layout::kTwoWindows) delete inspection_;  // a tab is deleted with the tabs
+}
+
+namespace {
+
+// The inspection camera's sensor (the twin's and the paper's: 3840 × 2748 px of 1.67 µm behind an
+// 8 mm lens); the link does not carry the intrinsics yet.
+const geometry::PinholeIntrinsics& InspectionSensor() {
+  static const geometry::PinholeIntrinsics sensor =
+      geometry::IntrinsicsFromSensor(3840, 2748, 1.67e-6, 8e-3);
+  return sensor;
+}
+
+Eigen::Isometry3d CameraPose(const protocol::VideoFrame& f) {
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.translation() =
+      Eigen::Vector3d(f.camera_position_m[0], f.camera_position_m[1], f.camera_position_m[2]);
+  pose.linear() = Eigen::Quaterniond(f.camera_orientation_wxyz[0], f.camera_orientation_wxyz[1],
+                                     f.camera_orientation_wxyz[2], f.camera_orientation_wxyz[3])
+                      .normalized()
+                      .toRotationMatrix();
+  return pose;
+}
+
+geometry::SensorReadout ReadoutOf(const protocol::VideoFrame& f) {
+  return geometry::SensorReadout{f.aoi_px[0], f.aoi_px[1],  f.aoi_px[2],
+                                 f.aoi_px[3], f.binning[0], f.binning[1]};
+}
+
+}  // namespace
+
+void MainWindow::ConnectMap() {
+  connect(link_, &model::LinkClient::mapCloudChanged, this, &MainWindow::OnMapCloud);
+  connect(link_, &model::LinkClient::wallLinesChanged, this, [this] {
+    widgets::PolarView::WallLines walls;
+    for (const protocol::WallLine& w : link_->link()->wall_lines()) {
+      walls.segments.push_back(
+          {QPointF(w.start_m[0], w.start_m[1]), QPointF(w.end_m[0], w.end_m[1])});
+    }
+    polar_view_->setWalls(walls);
+  });
+  connect(link_, &model::LinkClient::telemetryChanged, this, [this] {
+    if (!link_->telemetry()) return;
+    const protocol::Telemetry& t = *link_->telemetry();
+    const Eigen::Vector3d p(t.position_m[0], t.position_m[1], t.position_m[2]);
+    map_view_->appendTrajectoryPoint(p);
+    map_view_->setVehiclePose(p, t.attitude_rad[2]);
+  });
+  connect(link_, &model::LinkClient::overviewChanged, this, [this] {
+    if (link_->overview()) OnVideoFrameForMap(*link_->overview(), false);
+  });
+  connect(link_, &model::LinkClient::detailChanged, this, [this] {
+    if (link_->detail()) OnVideoFrameForMap(*link_->detail(), true);
+  });
+  connect(link_, &model::LinkClient::cameraStatusChanged, this, [this] {
+    if (link_->camera() && link_->camera()->aoi_state == protocol::AoiState::kNone) {
+      map_view_->setAoiPoint(std::nullopt);
+    }
+  });
+  // Stills go into the 3D view where they were taken.
+  connect(inspection_->gallery(), &widgets::DetailGallery::stillAdded, this, [this](int index) {
+    const widgets::DetailGallery::Still& still = inspection_->gallery()->still(index);
+    if (!still.frame.pose_valid || !link_->camera()) return;
+    map_view_->addDetailImage(still.image, CameraPose(still.frame),
+                              ReadoutOf(still.frame).ReadoutIntrinsics(InspectionSensor()),
+                              link_->camera()->object_distance_m);
+  });
+}
+
+void MainWindow::OnMapCloud() {
+  const model::MapCloud& cloud = link_->link()->map_cloud();
+  if (cloud.epoch != map_epoch_drawn_ || cloud.points.size() < map_points_drawn_) {
+    map_view_->clearCloud();  // the agent's cloud started over
+    map_epoch_drawn_ = cloud.epoch;
+    map_points_drawn_ = 0;
+  }
+  std::vector<Eigen::Vector3f> added;
+  added.reserve(cloud.points.size() - map_points_drawn_);
+  for (size_t i = map_points_drawn_; i < cloud.points.size(); ++i) {
+    const protocol::MapPoint& p = cloud.points[i];
+    added.emplace_back(p.x_m(), p.y_m(), p.z_m());
+  }
+  map_points_drawn_ = cloud.points.size();
+  if (!added.empty()) map_view_->appendCloudPoints(added);
+}
+
+void MainWindow::OnVideoFrameForMap(const protocol::VideoFrame& frame, bool detail) {
+  if (!frame.pose_valid || frame.aoi_px[2] == 0 || frame.aoi_px[3] == 0) return;
+  const Eigen::Isometry3d pose = CameraPose(frame);
+  const geometry::PinholeIntrinsics image = ReadoutOf(frame).ReadoutIntrinsics(InspectionSensor());
+  const double distance = link_->camera() && link_->camera()->object_distance_m > 0
+                              ? link_->camera()->object_distance_m
+                              : 1.5;
+  map_view_->setCameraFrustum(pose, image, distance);
+  if (detail && link_->camera() && link_->camera()->aoi_state != protocol::AoiState::kNone) {
+    // The object: at its distance along the ray through the detail's centre.
+    const geometry::PinholeCamera sensor(InspectionSensor());
+    const Eigen::Vector2d centre(frame.aoi_px[0] + frame.aoi_px[2] / 2.0,
+                                 frame.aoi_px[1] + frame.aoi_px[3] / 2.0);
+    map_view_->setAoiPoint(pose * (sensor.Ray(centre) * distance));
+  }
+}
+
+void MainWindow::ToggleSessionRecording(bool start) {
+  if (!start) {
+    recorder_->Stop();
+    return;
+  }
+  const QString path = QFileDialog::getSaveFileName(
+      this, tr("Record session"),
+      QDateTime::currentDateTime().toString(QStringLiteral("'kestrel-'yyyyMMdd-HHmmss'.ksession'")),
+      tr("Kestrel sessions (*.ksession)"));
+  QString error;
+  if (path.isEmpty() || !recorder_->Start(path, &error)) {
+    record_action_->setChecked(false);
+    if (!error.isEmpty()) event_log_->addEntry(kCritical, tr("cannot record: %1").arg(error));
+    return;
+  }
+  event_log_->addEntry(kInfo, tr("recording the session to %1").arg(path));
+}
+
+void MainWindow::StartReplay() {
+  const QString path = QFileDialog::getOpenFileName(this, tr("Replay session"), QString(),
+                                                    tr("Kestrel sessions (*.ksession)"));
+  if (path.isEmpty()) return;
+  const protocol::Key key = protocol::GenerateKey();
+  auto replay =
+      std::make_unique<model::ReplayAgent>(path.toStdString(), model::ReplayAgentOptions{}, key);
+  if (!replay->ok()) {
+    event_log_->addEntry(kCritical,
+                         tr("cannot replay: %1").arg(QString::fromStdString(replay->error())));
+    return;
+  }
+  if (!replay->session().problem().empty()) {
+    event_log_->addEntry(kWarning, tr("the session is cut short: %1 (replayed up to there)")
+                                       .arg(QString::fromStdString(replay->session().problem())));
+  }
+  StopReplay();
+  recorder_->Stop();
+  const uint16_t port = replay->port();
+  auto* controls = new widgets::ReplayControls(std::move(replay), path, this);
+  replay_dock_ = new QDockWidget(tr("Replay"), this);
+  replay_dock_->setObjectName(QStringLiteral("replayDock"));
+  replay_dock_->setWidget(controls);
+  addDockWidget(Qt::BottomDockWidgetArea, replay_dock_);
+  model::VehicleLinkOptions o;
+  o.agent = protocol::PeerAddress{0x7F000001, port};
+  o.bind_address = "127.0.0.1";
+  link_->SetAutoTakeControl(false);  // a replay refuses every command
+  QString error;
+  if (!link_->Connect(o, key, &error)) {
+    event_log_->addEntry(kCritical, tr("cannot replay: %1").arg(error));
+    StopReplay();
+    return;
+  }
+  map_view_->clearCloud();
+  map_view_->clearTrajectory();
+  stop_replay_action_->setEnabled(true);
+  event_log_->addEntry(kInfo, tr("REPLAY of %1: commands are refused").arg(path));
+  UpdateTitle();
+}
+
+void MainWindow::StopReplay() {
+  if (!replay_dock_) return;
+  link_->Disconnect();
+  delete replay_dock_;  // and the controls with their ReplayAgent
+  replay_dock_ = nullptr;
+  stop_replay_action_->setEnabled(false);
+  event_log_->addEntry(kInfo, tr("replay ended; File > Connect to fly"));
+  UpdateTitle();
 }
 
 void MainWindow::OnJoystickAction(input::JoystickAction action) {
@@ -355,8 +556,9 @@ void MainWindow::RestoreLayout() {
 
 void MainWindow::UpdateTitle() {
   const QString agent = link_->agentAddress();
-  setWindowTitle(agent.isEmpty() ? tr("Kestrel OCU (not connected)")
-                                 : tr("Kestrel OCU - %1").arg(agent));
+  setWindowTitle(replay_dock_      ? tr("Kestrel OCU - REPLAY")
+                 : agent.isEmpty() ? tr("Kestrel OCU (not connected)")
+                                   : tr("Kestrel OCU - %1").arg(agent));
 }
 
 void MainWindow::showConnectDialog() {

@@ -5,6 +5,7 @@
 // It connects them to a LinkClient; no logic of its own.
 
 #include <QAction>
+#include <QDockWidget>
 #include <QMainWindow>
 #include <QSettings>
 #include <QTabWidget>
@@ -18,11 +19,13 @@
 #include "ocu/model/alarm_model.h"
 #include "ocu/model/link_client.h"
 #include "ocu/model/parameter_table.h"
+#include "ocu/model/session_recorder.h"
 #include "ocu/model/vehicle_state_model.h"
 #include "ocu/widgets/alarm_banner.h"
 #include "ocu/widgets/alarm_sound.h"
 #include "ocu/widgets/event_log.h"
 #include "ocu/widgets/link_status.h"
+#include "ocu/widgets/map_view_3d.h"
 #include "ocu/widgets/parameters_panel.h"
 #include "ocu/widgets/polar_view.h"
 #include "ocu/widgets/vehicle_panel.h"
@@ -49,6 +52,8 @@ class MainWindow : public QMainWindow {
   widgets::ParametersPanel* parametersPanel() const { return parameters_panel_; }
   widgets::AlarmBanner* alarmBanner() const { return alarm_banner_; }
   input::JoystickTeleop* joystick() const { return joystick_; }
+  widgets::MapView3D* mapView() const { return map_view_; }
+  input::KeyboardTeleopFilter* keyboardTeleop() const { return teleop_; }
   model::AlarmModel* alarms() const { return alarms_; }
   Layout layout() const { return layout_; }
   widgets::PolarView* polarView() const { return polar_view_; }
@@ -71,6 +76,14 @@ class MainWindow : public QMainWindow {
  private:
   void UpdateTitle();
   void OnJoystickAction(input::JoystickAction action);
+  // Feeds the 3D view and the polar map's walls from the link.
+  void ConnectMap();
+  void OnMapCloud();
+  void OnVideoFrameForMap(const protocol::VideoFrame& frame, bool detail);
+  // Recording the received session, and replaying one (the link then talks to a ReplayAgent).
+  void ToggleSessionRecording(bool start);
+  void StartReplay();
+  void StopReplay();
   void SaveLayout() const;
   void RestoreLayout();
 
@@ -97,6 +110,13 @@ class MainWindow : public QMainWindow {
   QSettings* joystick_settings_;  // each device's calibration and mapping
   input::JoystickTeleop* joystick_;
   widgets::VirtualJoystick* virtual_joystick_;
+  widgets::MapView3D* map_view_;
+  uint32_t map_epoch_drawn_ = 0;  // the cloud's epoch and points already in the 3D view
+  size_t map_points_drawn_ = 0;
+  model::SessionRecorder* recorder_;
+  QAction* record_action_ = nullptr;
+  QDockWidget* replay_dock_ = nullptr;
+  QAction* stop_replay_action_ = nullptr;
 };
 
 }  // namespace kestrel::ocu::app

@@ -104,6 +104,8 @@ void LinkClient::Poll(Time now) {
   if (changes.detail) Q_EMIT detailChanged();
   if (changes.camera) Q_EMIT cameraStatusChanged();
   if (changes.params) Q_EMIT paramsChanged();
+  if (changes.map_cloud) Q_EMIT mapCloudChanged();
+  if (changes.wall_lines) Q_EMIT wallLinesChanged();
   if (changes.events) {
     for (const protocol::Event& e : link_->EventsSince(&events_seen_)) {
       Q_EMIT eventReceived(static_cast<int>(e.severity), QString::fromStdString(e.text));

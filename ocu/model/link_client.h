@@ -136,6 +136,10 @@ class LinkClient : public QObject {
   void detailChanged();
   void cameraStatusChanged();
   void paramsChanged();
+  // Wall cloud points added, or the cloud started over (link()->map_cloud()).
+  void mapCloudChanged();
+  // The latest scan's wall lines (link()->wall_lines()).
+  void wallLinesChanged();
   // The agent's answer to a camera request: accepted, or refused/failed with the reason.
   void cameraCommandAnswered(int command_type, bool accepted, const QString& reason);
   // The agent's answer to a ParamSet.
