@@ -22,7 +22,10 @@ if(KESTREL_BUILD_TESTS)
   else()
     add_test(NAME map_view_3d_test COMMAND map_view_3d_test)  # then it needs a DISPLAY
   endif()
-  set_tests_properties(map_view_3d_test PROPERTIES TIMEOUT 300 ENVIRONMENT "QT_QPA_PLATFORM=xcb")
+  # Mesa's software GL driver leaks a few bytes and is unloaded at exit, where LeakSanitizer can
+  # neither name nor suppress them: leak detection off for this OpenGL test (errors still abort).
+  set_tests_properties(map_view_3d_test PROPERTIES TIMEOUT 300
+                       ENVIRONMENT "QT_QPA_PLATFORM=xcb;ASAN_OPTIONS=detect_leaks=0:abort_on_error=1")
 
   kestrel_test(map_link_test SOURCES ${PROJECT_SOURCE_DIR}/tests/map_link_test.cc
                LIBS kestrel_agent_core kestrel_ocu_link kestrel_testing)

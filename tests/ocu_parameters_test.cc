@@ -7,6 +7,8 @@
 
 #include <QApplication>
 #include <QDoubleSpinBox>
+#include <QElapsedTimer>
+#include <QThread>
 #include <functional>
 
 #include "agent/app/agent.h"
@@ -135,12 +137,24 @@ TEST_F(OcuParametersTest, EditsRoundTripAndRefusalsSayWhy) {
   EXPECT_EQ(agent_->params().Get("collision.sectors"), 6);
 }
 
+// Types the filter, then lets the line edit's clear button finish fading in: Qt deletes that
+// animation when it stops, and one cut short by the test's end would be reported as a leak.
+void SetFilter(ocu::widgets::ParametersPanel& panel, const QString& text) {
+  panel.filter()->setText(text);
+  QElapsedTimer timer;
+  timer.start();
+  while (timer.elapsed() < 400) {
+    QCoreApplication::processEvents(QEventLoop::AllEvents, 10);
+    QThread::msleep(5);
+  }
+}
+
 TEST_F(OcuParametersTest, TheFilterAndTheEditorKeepToTheParameter) {
   ParameterTable table(&client_);
   ocu::widgets::ParametersPanel panel(&table, &client_);
   panel.resize(800, 600);
   panel.show();
-  panel.filter()->setText(QStringLiteral("collision."));
+  SetFilter(panel, QStringLiteral("collision."));
   ASSERT_GT(panel.proxy()->rowCount(), 5);
   for (int r = 0; r < panel.proxy()->rowCount(); ++r) {
     EXPECT_TRUE(panel.proxy()
@@ -150,7 +164,7 @@ TEST_F(OcuParametersTest, TheFilterAndTheEditorKeepToTheParameter) {
                     .startsWith(QStringLiteral("collision.")));
   }
   // The value editor of collision.d_min_m is bounded by its range.
-  panel.filter()->setText(QStringLiteral("collision.d_min_m"));
+  SetFilter(panel, QStringLiteral("collision.d_min_m"));
   ASSERT_EQ(panel.proxy()->rowCount(), 1);
   const QModelIndex value = panel.proxy()->index(0, ParameterTable::kValue);
   panel.view()->edit(value);
