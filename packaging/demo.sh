@@ -20,7 +20,12 @@ if [ ! -f "$key" ]; then
   "$build/agent/kestrel-agent" keygen "$key"
 fi
 
-"$build/agent/kestrel-agent" --sim "$world" --port "$port" --key "$key" &
+# With a window, the inspection camera too: the OCU's inspection window shows its streams.
+camera=()
+if [ -n "${DISPLAY:-}${WAYLAND_DISPLAY:-}" ] && [ "${KESTREL_HEADLESS:-0}" != 1 ]; then
+  camera=(--camera)
+fi
+"$build/agent/kestrel-agent" --sim "$world" --port "$port" --key "$key" "${camera[@]}" &
 agent_pid=$!
 trap 'kill "$agent_pid" 2>/dev/null; wait "$agent_pid" 2>/dev/null || true' EXIT
 
