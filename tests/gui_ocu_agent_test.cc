@@ -14,8 +14,8 @@
 #include <unistd.h>
 
 #include <QApplication>
-#include <QElapsedTimer>
 #include <QDockWidget>
+#include <QElapsedTimer>
 #include <QImage>
 #include <QSettings>
 #include <QStatusBar>
@@ -330,8 +330,14 @@ TEST_F(GuiOcuTest, BothWindowsShowTheAgentInTheTwin) {
   const QImage inspection_image = inspection->grab().toImage();
   EXPECT_TRUE(inspection_image.save(QStringLiteral("gui_ocu_inspection.png")));
   std::printf("screenshot: gui_ocu_inspection.png\n");
-  const QImage overview = inspection->overviewView()->grab().toImage();
-  EXPECT_GT(GrayLevels(overview), 40) << "the overview view looks blank";
+  // The frame itself, not the view's captions: the room's far wall is dim under the lamp (a few
+  // gray levels), but not uniform; and the view draws it (its image area is not one colour).
+  EXPECT_GE(GrayLevels(inspection->overviewView()->image()), 4) << "the overview frame is uniform";
+  const QImage drawn =
+      inspection->overviewView()
+          ->grab(inspection->overviewView()->ImageRectInWidget().toRect().adjusted(0, 40, 0, 0))
+          .toImage();
+  EXPECT_GE(GrayLevels(drawn), 4) << "the overview view drew no frame";
 
   // The 3D map: the agent's wall cloud arrives and is drawn.
   auto* map_dock = window_->findChild<QDockWidget*>(QStringLiteral("mapDock"));
