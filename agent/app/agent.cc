@@ -291,7 +291,7 @@ void Agent::ReadSensors(Time now) {
     last_scan_id_ = scan->scan_id;
     localization_->AddScan(*scan);
     PublishScan(*scan, now);
-    latest_scan_ = std::move(*scan);
+    latest_scan_time_ = scan->time;
   }
   if (std::optional<slam::SlamHealth> change = localization_->TakeStateChange()) {
     // Never a silent jump: the operator hears of every change, with its reason.

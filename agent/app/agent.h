@@ -196,7 +196,7 @@ class Agent : public link::OperatorHandler {
   double start_yaw_rad_ = 0;
   std::unique_ptr<MapStream> map_stream_;
   size_t map_cloud_points_seen_ = 0;
-  std::optional<drivers::RangeScan> latest_scan_;  // for the wall lines sent with the map
+  std::optional<Time> latest_scan_time_;  // of the scan whose wall lines go with the map
   std::unique_ptr<safety::CollisionGuard> guard_;
   safety::LimitResult last_limit_;
   uint64_t limited_ticks_ = 0;

@@ -108,15 +108,9 @@ void Agent::ServiceMap(Time now) {
     map_cloud_points_seen_ = localization_->cloud_points();
     map_stream_->AddCloud(localization_->Cloud());
   }
-  std::vector<slam::LineFeature> lines;
-  Time scan_time = now;
-  if (latest_scan_) {
-    // Levelled as the SLAM levels it, so that the lines are the walls' horizontal traces.
-    lines =
-        slam::ExtractLines(slam::LevelScan(*latest_scan_, estimate_.roll_rad, estimate_.pitch_rad),
-                           localization_->slam().options().lines);
-    scan_time = latest_scan_->time;
-  }
+  // The SLAM's own lines of the latest scan: extracted once, for localization and the OCUs.
+  const Time scan_time = latest_scan_time_ ? *latest_scan_time_ : now;
+  const std::vector<slam::LineFeature>& lines = localization_->slam().last_lines();
   link_->Broadcast(map_stream_->TakeUpdate(now, scan_time, lines), now);
 }
 

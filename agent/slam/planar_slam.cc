@@ -453,7 +453,8 @@ SlamUpdate PlanarSlam::Update(const drivers::RangeScan& scan, const MotionPrior&
       refine_points.push_back(points[i * points.size() / max_refine]);
   }
   LineExtractionStats stats;
-  const std::vector<LineFeature> lines = ExtractLines(scan, options_.lines, &stats);
+  last_lines_ = ExtractLines(scan, options_.lines, &stats);
+  const std::vector<LineFeature>& lines = last_lines_;
   out.lines_extracted = static_cast<int>(lines.size());
   const bool prior_ok = prior.covariance.allFinite() && std::isfinite(prior.delta.yaw_rad) &&
                         prior.delta.translation.allFinite();

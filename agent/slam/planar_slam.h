@@ -116,6 +116,9 @@ class PlanarSlam {
   PlanarSlam(const PlanarSlamOptions& options, uint64_t seed);
   ~PlanarSlam();
 
+  // The wall lines extracted from the latest scan Update saw (vehicle frame, levelled).
+  const std::vector<LineFeature>& last_lines() const { return last_lines_; }
+
   // Incorporates one scan taken after the motion prior (ignored for the first scan, which starts
   // the map at the origin with yaw 0). NaN and out-of-range beams are ignored.
   SlamUpdate Update(const drivers::RangeScan& scan, const MotionPrior& prior);
@@ -160,7 +163,8 @@ class PlanarSlam {
   int layer_ = 0;
   int scans_ = 0;
   int degraded_scans_ = 0;
-  geometry::Pose2D last_insert_;  // the estimate when the grids were last written
+  std::vector<LineFeature> last_lines_;  // the latest scan's, for the OCUs' polar map
+  geometry::Pose2D last_insert_;         // the estimate when the grids were last written
   int scans_since_insert_ = 0;
   SlamUpdate last_;
 };
