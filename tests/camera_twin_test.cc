@@ -1,15 +1,15 @@
 // The camera pipeline end to end: the agent flies in the twin with its camera served through
 // Aravis, an OCU client on loopback selects the area of interest in the overview, and the detail
 // frames come back tracking it; recording writes the archive; a rectangle without map points is
-// refused with the reason. The camera's thread renders in wall-clock time, so the sim is paced at
-// real time (this test is not bit-deterministic: which frames arrive depends on the machine).
+// refused with the reason. The twin is lockstep with the camera pipeline's thread (it waits for
+// the driver to take each frame), so the sim runs as fast as the machine renders and processes.
 
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <filesystem>
 #include <map>
-#include <thread>
+#include <tuple>
+#include <vector>
 
 #include "agent/app/agent.h"
 #include "agent/camera/detail_recorder.h"
@@ -60,15 +60,13 @@ class CameraTwinTest : public ::testing::Test {
     o.bind_address = "127.0.0.1";
     ocu_ = std::make_unique<VehicleLink>(o, key_, [](const std::string&) {});
     ASSERT_TRUE(ocu_->ok()) << ocu_->error();
-    wall_start_ = std::chrono::steady_clock::now();
   }
   void TearDown() override {
     agent_.reset();
     std::filesystem::remove_all(archive_);
   }
 
-  // Steps sim time in 5 ms ticks, no faster than real time, until done() or the time is up;
-  // every_tick runs after each.
+  // Steps sim time in 5 ms ticks until done() or the time is up; every_tick runs after each.
   bool RunUntil(double seconds, const std::function<bool()>& done = nullptr) {
     const int steps = static_cast<int>(seconds * 200 + 0.5);
     for (int i = 0; i < steps; ++i) {
@@ -76,7 +74,6 @@ class CameraTwinTest : public ::testing::Test {
       agent_->RunUntil(now_);
       ocu_->Poll(now_);
       if (every_tick_) every_tick_();
-      std::this_thread::sleep_until(wall_start_ + std::chrono::nanoseconds(now_.count()));
       if (done && done()) return true;
     }
     return done ? done() : true;
@@ -141,7 +138,6 @@ class CameraTwinTest : public ::testing::Test {
   std::unique_ptr<agent::app::Agent> agent_;
   std::unique_ptr<VehicleLink> ocu_;
   Time now_{};
-  std::chrono::steady_clock::time_point wall_start_;
 };
 
 TEST_F(CameraTwinTest, SelectedAoiComesBackAsTrackedStabilizedDetailsAndIsRecorded) {
@@ -228,6 +224,48 @@ TEST_F(CameraTwinTest, SelectedAoiComesBackAsTrackedStabilizedDetailsAndIsRecord
   ASSERT_EQ(Camera(Simple(protocol::CameraCommandType::kClearAoi)).result, AckResult::kAccepted);
   RunUntil(1.0);
   EXPECT_EQ(ocu_->camera()->aoi_state, protocol::AoiState::kNone);
+}
+
+// The twin is lockstep with the camera: the same world and seed give the same frames (capture
+// times, pixels, stabilization), however busy the machine. Two runs, overviews then details of
+// the end wall selected from the platform, compared frame by frame.
+TEST_F(CameraTwinTest, TheSameSeedGivesTheSameFrames) {
+  using Seen = std::tuple<int, uint64_t, uint64_t, float, float>;
+  auto run = [&](std::vector<Seen>* seen) {
+    uint64_t last_overview = 0, last_detail = 0;
+    auto hash = [](const std::vector<uint8_t>& data) {
+      uint64_t h = 1469598103934665603ull;  // FNV-1a
+      for (uint8_t b : data) h = (h ^ b) * 1099511628211ull;
+      return h;
+    };
+    every_tick_ = [&] {
+      for (const auto* f : {&ocu_->overview(), &ocu_->detail()}) {
+        if (!f->has_value()) continue;
+        const protocol::VideoFrame& v = **f;
+        uint64_t& last = v.mode == protocol::VideoMode::kDetail ? last_detail : last_overview;
+        if (v.capture_time_us == last) continue;
+        last = v.capture_time_us;
+        seen->emplace_back(static_cast<int>(v.mode), v.capture_time_us, hash(v.data),
+                           v.stabilization_shift_px[0], v.stabilization_shift_px[1]);
+      }
+    };
+    ASSERT_TRUE(RunUntil(3.0, [&] { return ocu_->state() == protocol::LinkState::kUp; }));
+    ASSERT_EQ(Command(protocol::CommandType::kTakeControl).result, AckResult::kAccepted);
+    ASSERT_TRUE(RunUntil(5.0, [&] { return ocu_->overviews_received() >= 2; })) << Diagnose();
+    // Most of the view: from the platform the laser's band of the end wall lies off its centre.
+    const CommandAck selected = Camera(Select(20, 20, 460, 320));
+    ASSERT_EQ(selected.result, AckResult::kAccepted) << selected.reason;
+    ASSERT_TRUE(RunUntil(10.0, [&] { return ocu_->details_received() >= 3; })) << Diagnose();
+    every_tick_ = nullptr;
+  };
+  std::vector<Seen> first, second;
+  run(&first);
+  TearDown();
+  now_ = Time{0};
+  SetUp();
+  run(&second);
+  ASSERT_GE(first.size(), 10u);
+  EXPECT_EQ(first, second);
 }
 
 // The paper's Figure 8: selected once, the object is inspected from other viewpoints. The vehicle

@@ -88,6 +88,7 @@ class Agent : public link::OperatorHandler {
   // Builds the agent; returns nullptr and sets *error when the world, config or socket is bad.
   static std::unique_ptr<Agent> Create(const AgentSetup& setup, ParamStore params,
                                        std::string* error);
+  ~Agent();
 
   // Runs every tick due up to and including now.
   void RunUntil(Time now);
@@ -169,6 +170,10 @@ class Agent : public link::OperatorHandler {
   std::string StartCamera();
   // Gives the pipeline this tick's camera pose, sends the frames due and the camera's events.
   void ServiceCamera(Time now);
+  // The twin's camera lockstep: waits until the camera has served every frame due by now and the
+  // driver has taken them all and waits for the next, so that which frames the pipeline sees
+  // does not depend on the machine's speed (docs/camera.md).
+  void WaitForCamera(Time now);
   // world_T_camera from this tick's estimate and the head's tilt.
   Eigen::Isometry3d CameraPoseEstimate() const;
   safety::CollisionOptions CollisionOptionsFromParams() const;
@@ -182,7 +187,10 @@ class Agent : public link::OperatorHandler {
   std::unique_ptr<sim::Twin> twin_;
   // After the twin: stopped (its thread joined) before the twin's camera bridge goes.
   std::unique_ptr<camera::CameraPipeline> camera_;
-  std::atomic<int64_t> camera_clock_ns_{0};  // the last tick's time, for the camera driver
+  std::atomic<int64_t> camera_clock_ns_{0};       // the last tick's time, for the camera driver
+  std::atomic<uint64_t> camera_frames_taken_{0};  // by the driver when it last waited
+  uint64_t camera_lockstep_stalls_ = 0;           // waits that gave up (reported in the log)
+  std::optional<uint64_t> camera_stalled_at_;     // taken at the last give-up, until it moves
   std::unique_ptr<sim::TruthLog> truth_log_;
   std::unique_ptr<EstimateLog> estimate_log_;
   Duration estimate_log_period_{};

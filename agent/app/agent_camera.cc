@@ -1,7 +1,9 @@
 // The agent's glue to the camera pipeline (agent/camera/): the twin's camera through Aravis, the
 // pose and the wall cloud in, frames, status and events out on the link.
 
+#include <chrono>
 #include <memory>
+#include <thread>
 
 #include "agent/app/agent.h"
 #include "agent/camera/aravis_camera.h"
@@ -16,6 +18,7 @@ std::string Agent::StartCamera() {
   camera::AravisCameraOptions device_options;
   // The twin stamps frames in sim time: the driver tells frames exposed before a change by it.
   device_options.camera_now = [this] { return Time(camera_clock_ns_.load()); };
+  device_options.on_wait_for_frame = [this](uint64_t taken) { camera_frames_taken_ = taken; };
   std::string error;
   std::unique_ptr<camera::AravisCamera> device =
       camera::AravisCamera::Adopt(bridge->camera(), device_options, &error);
@@ -46,6 +49,13 @@ std::string Agent::StartCamera() {
   return "";
 }
 
+Agent::~Agent() {
+  // The twin's camera waits for sim time, which no longer advances: released first, it lets the
+  // pipeline's grab and the fake's stream thread end.
+  if (camera_ && twin_->camera()) twin_->camera()->Close();
+  camera_.reset();
+}
+
 Eigen::Isometry3d Agent::CameraPoseEstimate() const {
   const sim::CameraOptions& sensor = twin_->config().camera;
   geometry::CameraMount mount;
@@ -56,9 +66,38 @@ Eigen::Isometry3d Agent::CameraPoseEstimate() const {
   return geometry::CameraPoseInWorld(mount, estimate_.world_T_body, tilt_rad);
 }
 
+void Agent::WaitForCamera(Time now) {
+  // Long enough for a detail rendered and processed under the sanitizers; a pipeline that stops
+  // taking frames (a lost camera reconnecting) does not stop the twin.
+  constexpr auto kGiveUp = std::chrono::seconds(5);
+  const auto give_up = std::chrono::steady_clock::now() + kGiveUp;
+  if (camera_stalled_at_) {
+    if (*camera_stalled_at_ == camera_frames_taken_.load()) return;  // still not taking frames
+    camera_stalled_at_.reset();
+  }
+  const sim::AravisFakeCamera* bridge = twin_->camera();
+  uint64_t served = 0;
+  // Every buffer the bridge fills is complete; the fake's own incomplete buffers (a payload larger
+  // than the buffer) are counted by neither, and after Close the fake's own frames only by the
+  // driver: hence at least.
+  while (!(bridge->IdleBeyond(now, &served) && camera_frames_taken_.load() >= served)) {
+    if (std::chrono::steady_clock::now() >= give_up) {
+      if (camera_lockstep_stalls_++ == 0) {
+        setup_.log(
+            "camera: the pipeline took no frame for 5 s of wall-clock time; the twin goes "
+            "on without waiting until it takes frames again");
+      }
+      camera_stalled_at_ = camera_frames_taken_.load();
+      return;
+    }
+    std::this_thread::sleep_for(std::chrono::microseconds(100));
+  }
+}
+
 void Agent::ServiceCamera(Time now) {
   if (!camera_) return;
   camera_clock_ns_ = now.count();
+  WaitForCamera(now);
   const bool pose_valid =
       estimate_.valid && estimate_.health.state != slam::LocalizationState::kLost;
   camera_->PublishPose(now, CameraPoseEstimate(), pose_valid);

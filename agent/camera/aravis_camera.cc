@@ -130,6 +130,8 @@ std::string CheckOptions(const AravisCameraOptions& o) {
   if (o.gv_socket_buffer_bytes < 65536)
     return "gv_socket_buffer_bytes " + std::to_string(o.gv_socket_buffer_bytes) +
            " is below 64 KiB";
+  if (!(std::isfinite(o.grab_backstop_s) && o.grab_backstop_s >= 0))
+    return "grab_backstop_s " + Num(o.grab_backstop_s) + " is not ≥ 0";
   if (o.lost_after_timeouts < 1)
     return "lost_after_timeouts " + std::to_string(o.lost_after_timeouts) + " is not ≥ 1";
   if (!(std::isfinite(o.retry_interval_s) && o.retry_interval_s > 0))
@@ -157,10 +159,17 @@ struct AravisCamera::Impl {
   size_t buffer_bytes = 0;        // size of the buffers kept in the pool
   int live_buffers = 0;           // buffers owned by the stream or being read
   int64_t settings_since_ns = 0;  // frames exposed earlier are stale
+  uint64_t frames_taken = 0;      // complete frames off the stream: delivered, dropped, flushed
+
+  void CountTaken(ArvBuffer* b) {
+    if (arv_buffer_get_status(b) == ARV_BUFFER_STATUS_SUCCESS) ++frames_taken;
+  }
   int64_t newest_timestamp_ns = 0;
   // The in-process fake ignores AcquisitionStop (STACK.md), so a frame may be filling while the
-  // registers change: the first frame after a write is dropped when it is the one after the newest
-  // seen (its fill may have begun before the write) or when none was seen since the stream began.
+  // registers change: without the camera's clock, the first frame after a write is dropped when
+  // it is the one after the newest seen (its fill may have begun before the write) or when none
+  // was seen since the stream began. With the clock (the twin), timestamps tell: the twin stamps
+  // such a frame before the change.
   bool free_running = false;
   bool seen_raw_id = false;
   uint64_t newest_raw_id = 0;
@@ -318,6 +327,7 @@ struct AravisCamera::Impl {
   // being written.
   void Flush() {
     while (ArvBuffer* b = arv_stream_try_pop_buffer(stream)) {
+      CountTaken(b);
       Note(b);
       ++stats.dropped_flushed;
       Recycle(b);
@@ -414,7 +424,7 @@ struct AravisCamera::Impl {
     }
     Flush();
     settings_since_ns = options.camera_now ? options.camera_now().count() : newest_timestamp_ns + 1;
-    if (free_running) {
+    if (free_running && !options.camera_now) {
       guard_first_frame = true;
       guarded_id_known = seen_raw_id;
       // The fake's ids are 16 bits and skip 0.
@@ -719,14 +729,32 @@ std::optional<CameraFrame> AravisCamera::Grab(double timeout_s, std::string* err
     *error = "camera lost: " + s.lost_reason;
     return std::nullopt;
   }
+  // On the camera's clock when it has one (the twin's sim time stands still while the twin waits
+  // for this driver), with a wall-clock backstop; else on the wall clock.
+  const std::optional<Time> camera_deadline =
+      s.options.camera_now ? std::optional<Time>(s.options.camera_now() + Seconds(timeout_s))
+                           : std::nullopt;
+  const Clock::time_point wall_deadline =
+      camera_deadline ? deadline + std::chrono::duration_cast<Clock::duration>(
+                                       std::chrono::duration<double>(s.options.grab_backstop_s))
+                      : deadline;
   uint64_t dropped = 0;
   while (!s.control_lost) {
-    const auto left =
-        std::chrono::duration_cast<std::chrono::microseconds>(deadline - Clock::now());
-    ArvBuffer* b = left.count() > 0
-                       ? arv_stream_timeout_pop_buffer(s.stream, static_cast<guint64>(left.count()))
-                       : arv_stream_try_pop_buffer(s.stream);
-    if (b == nullptr) break;
+    ArvBuffer* b = arv_stream_try_pop_buffer(s.stream);
+    if (b == nullptr) {
+      if (s.options.on_wait_for_frame) s.options.on_wait_for_frame(s.frames_taken);
+      if (camera_deadline && s.options.camera_now() >= *camera_deadline) break;
+      const auto left =
+          std::chrono::duration_cast<std::chrono::microseconds>(wall_deadline - Clock::now());
+      if (left.count() <= 0) break;
+      // In slices, to see the camera's clock pass the deadline.
+      const auto slice = camera_deadline ? std::min<std::chrono::microseconds>(
+                                               left, std::chrono::microseconds(20000))
+                                         : left;
+      b = arv_stream_timeout_pop_buffer(s.stream, static_cast<guint64>(slice.count()));
+      if (b == nullptr) continue;
+    }
+    s.CountTaken(b);
     std::optional<CameraFrame> frame = s.Read(b);
     s.Recycle(b);
     if (frame) {

@@ -51,8 +51,14 @@ struct AravisCameraOptions {
   double retry_interval_s = 1.0;      // first reconnect attempt after a loss
   double max_retry_interval_s = 8.0;  // the interval doubles after each failed attempt up to this
   // The camera's clock now, on the clock of its frame timestamps (the twin: sim time); empty when
-  // the device's clock cannot be read.
+  // the device's clock cannot be read. When set, Grab's timeout runs on this clock (a wall-clock
+  // backstop of grab_backstop_s more ends a wait whose clock stands still).
   std::function<Time()> camera_now;
+  double grab_backstop_s = 10.0;
+  // Called on the driver's thread each time Grab is about to wait for a frame, with the number of
+  // complete frames (buffer status success) taken off the stream so far: delivered, dropped or
+  // flushed. The twin's lockstep waits for it to reach the frames served (docs/camera.md).
+  std::function<void(uint64_t frames_taken)> on_wait_for_frame;
 };
 
 // Returns "" when options are usable, else what is wrong.

@@ -19,6 +19,8 @@ namespace kestrel::agent::sim {
 namespace {
 
 constexpr size_t kRingSize = 2048;  // ≥ 2 s of states at 1 kHz: covers the longest exposure
+// Wall-clock time without sim progress after which a waiting fill gives up with a black frame.
+constexpr auto kStallWall = std::chrono::seconds(10);
 
 bool FormatFromArv(ArvPixelFormat f, CameraPixelFormat* out) {
   switch (f) {
@@ -162,9 +164,10 @@ std::string PatchGenicam(std::string xml, const CameraOptions& o, std::string* e
 
 struct AravisFakeCamera::Impl {
   Impl(const CameraOptions& o, const RayCaster* world, uint64_t seed)
-      : options(o), sim(o, world, seed), mount(o) {}
+      : options(o), seed(seed), sim(o, world, seed), mount(o) {}
 
   const CameraOptions options;
+  const uint64_t seed;
   CameraSim sim;       // the fake's thread only
   PanTiltMount mount;  // the twin's thread only
   std::atomic<bool> tilt_commanded{false};
@@ -183,16 +186,26 @@ struct AravisFakeCamera::Impl {
   bool closed = false;
   std::string last_error;
   AravisFakeCameraStats stats;
-  double max_wait_s = 3.0;
+  uint64_t frames_served = 0;  // buffers filled, rendered or black
+  // A fill waiting for sim time to pass due, the exposure end of a frame with these settings.
+  bool waiting = false;
+  Time waiting_due{};
+  CameraFrameRequest waiting_request;
 
   // The fake's thread only.
   CameraFrameRequest served;  // settings of the last frame served (or the power-on settings)
   bool switch_pending = false;
   Time switch_start{};
+  const Duration period = Seconds(1.0 / options.frame_rate_hz);
+  bool has_served_end = false;
+  Time served_end{}, served_start{};  // exposure end and start of the last frame rendered
 
   static void Fill(ArvBuffer* buffer, void* data, guint32 exposure_us, guint32 gain,
                    ArvPixelFormat format) {
-    static_cast<Impl*>(data)->Serve(buffer, exposure_us, gain, format);
+    Impl* s = static_cast<Impl*>(data);
+    s->Serve(buffer, exposure_us, gain, format);
+    std::lock_guard<std::mutex> lock(s->mu);
+    ++s->frames_served;
   }
 
   // The settings as the registers hold them now.
@@ -290,65 +303,91 @@ struct AravisFakeCamera::Impl {
       return;
     }
     const Duration exposure = Seconds(request.exposure_us * 1e-6);
-    if (SwitchTimeS(options, served, request) > 0) {
-      // A new profile: the camera needs its switch time before it exposes with these settings.
+    // The free-running camera ends an exposure at every multiple of the frame period of sim time
+    // (a fixed grid: which frames exist does not depend on when the fake's thread got here); a
+    // new profile first needs its switch time, then one exposure.
+    Time due = has_served_end ? std::max(served_end + period, Latest()) : Latest();
+    const double switch_s = SwitchTimeS(options, served, request);
+    if (switch_s > 0) {
       if (!switch_pending) {
         switch_pending = true;
         switch_start = Latest();
         ++stats.switches;
       }
-      const Time ready = switch_start + Seconds(SwitchTimeS(options, served, request));
-      const auto deadline =
-          std::chrono::steady_clock::now() + std::chrono::duration<double>(max_wait_s);
-      bool stale = false, stalled = false;
-      while (!closed && Latest() - exposure < ready) {
-        if (std::chrono::steady_clock::now() >= deadline) {
-          stalled = true;
-          break;
-        }
-        published.wait_for(lock, std::chrono::milliseconds(5));
-        bool k = true;
-        if (SwitchTimeS(options, RegisterRequest(&k), request) > 0 || !k) {
-          stale = true;  // the driver is still writing settings: this frame never gets exposed
-          break;
-        }
-      }
-      if (closed) {
-        lock.unlock();
-        Blank(buffer, out, bytes, Time{}, "");
-        return;
-      }
-      if (stale) {
-        // Never exposed with the settings being written: stamped when the switch began, before
-        // the driver's change is complete, so that its "exposed before the change" rule drops it
-        // even when only the exposure or gain differ (the region and format then match).
-        const Time t = switch_start;
-        lock.unlock();
-        Blank(buffer, out, bytes, t, "");
-        return;
-      }
-      if (stalled) ++stats.stalled;
-      switch_pending = false;
-      served = request;
-      if (stalled) {
-        // Served anyway from the latest state, stamped at the earliest time it could be exposed.
-        const CameraMountState s = StateAt(Latest());
-        lock.unlock();
-        Render(buffer, request, s, s, out, bytes, ready);
-        return;
-      }
-    } else {
-      served = request;  // e.g. a gain change
+      due = std::max(due, switch_start + Seconds(switch_s) + exposure);
     }
-    const Time end = Latest();
-    const CameraMountState a = StateAt(end - exposure);
-    const CameraMountState b = StateAt(end);
+    due = OnFrameGrid(due);
+    waiting = true;
+    waiting_due = due;
+    waiting_request = request;
+    bool stale = false;
+    // A driver that stops the acquisition (to drop the stream, whose destruction joins this
+    // thread) or a twin that stops advancing must not hold this thread forever.
+    const bool was_acquiring = arv_fake_camera_get_acquisition_status(fake) != 0;
+    Time seen = Latest();
+    auto stalled_at = std::chrono::steady_clock::now() + kStallWall;
+    while (!closed && Latest() < due) {
+      published.wait_for(lock, std::chrono::milliseconds(5));
+      if (StaleLocked(request) ||
+          (was_acquiring && arv_fake_camera_get_acquisition_status(fake) == 0)) {
+        stale = true;  // the driver is writing settings: this frame never gets exposed
+        break;
+      }
+      if (Latest() != seen) {
+        seen = Latest();
+        stalled_at = std::chrono::steady_clock::now() + kStallWall;
+      } else if (std::chrono::steady_clock::now() >= stalled_at) {
+        ++stats.stalled;
+        last_error = "the twin stopped advancing: a black frame served";
+        stale = true;
+        break;
+      }
+    }
+    waiting = false;
+    if (closed) {
+      lock.unlock();
+      Blank(buffer, out, bytes, Time{}, "");
+      return;
+    }
+    if (stale) {
+      // Never exposed with the settings being written: stamped with the last exposure served (or
+      // when the switch began), before the driver's change, so that its "exposed before the
+      // change" rule drops it even when only the exposure or gain differ.
+      const Time t = switch_pending ? switch_start : served_start;
+      lock.unlock();
+      Blank(buffer, out, bytes, t, "");
+      return;
+    }
+    switch_pending = false;
+    served = request;
+    served_end = due;
+    served_start = due - exposure;
+    has_served_end = true;
+    const CameraMountState a = StateAt(due - exposure);
+    const CameraMountState b = StateAt(due);
     lock.unlock();
-    Render(buffer, request, a, b, out, bytes, end - exposure);
+    Render(buffer, request, a, b, out, bytes, due - exposure);
+  }
+
+  // The first frame time at or after t.
+  Time OnFrameGrid(Time t) const {
+    const int64_t p = period.count();
+    return Time(std::max<int64_t>(0, (t.count() + p - 1) / p) * p);
+  }
+
+  // Whether the registers no longer hold the settings of the frame being filled (mu held).
+  bool StaleLocked(const CameraFrameRequest& request) const {
+    bool known = true;
+    return SwitchTimeS(options, RegisterRequest(&known), request) > 0 || !known;
   }
 
   void Render(ArvBuffer* buffer, const CameraFrameRequest& request, const CameraMountState& a,
               const CameraMountState& b, uint8_t* out, size_t bytes, Time stamp) {
+    // The frame's noise from the seed and its exposure time alone (splitmix64 of both).
+    uint64_t z = seed + 0x9E3779B97F4A7C15ull * static_cast<uint64_t>(stamp.count());
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    sim.SetNoiseSeed(z ^ (z >> 31));
     const auto t0 = std::chrono::steady_clock::now();
     const std::string e = sim.Render(request, a, b, out, bytes);
     const double ms =
@@ -424,6 +463,10 @@ std::string AravisFakeCamera::Open(const std::string& device_id) {
                                  s.options.sensor_width_px);
   arv_fake_camera_write_register(s.fake, ARV_FAKE_CAMERA_REGISTER_SENSOR_HEIGHT,
                                  s.options.sensor_height_px);
+  // The fake's stream thread sleeps a frame period of wall-clock time between fills; at 1 kHz it
+  // never holds the frames back, which the fill paces in sim time instead.
+  arv_fake_camera_write_register(s.fake, ARV_FAKE_CAMERA_REGISTER_ACQUISITION_FRAME_PERIOD_US,
+                                 1000);
   bool known = true;
   s.served = s.RegisterRequest(&known);  // the power-on settings need no switch
   arv_fake_camera_set_fill_pattern(s.fake, &Impl::Fill, &s);
@@ -483,9 +526,11 @@ void AravisFakeCamera::Close() {
   }
 }
 
-void AravisFakeCamera::set_max_wait_s(double seconds) {
-  std::lock_guard<std::mutex> lock(impl_->mu);
-  impl_->max_wait_s = seconds;
+bool AravisFakeCamera::IdleBeyond(Time now, uint64_t* frames_served) const {
+  Impl& s = *impl_;
+  std::lock_guard<std::mutex> lock(s.mu);
+  *frames_served = s.frames_served;
+  return s.closed || (s.waiting && s.waiting_due > now && !s.StaleLocked(s.waiting_request));
 }
 
 }  // namespace kestrel::agent::sim

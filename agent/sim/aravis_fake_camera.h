@@ -17,14 +17,17 @@
 //   dB).
 // - Units as GenICam's SFNC: Width, Height, OffsetX, OffsetY count read-out (binned) pixels. The
 //   fake does not shrink anything with binning itself: the driver sets the binned size.
-// - Switch time: the fake free-runs from arv_camera_create_stream on (start/stop are ignored), so
-// the
-//   bridge models the camera profile in its fill: when a frame's settings (AOI, binning, pixel
-//   format, exposure) differ from the last frame served, that frame is held until the twin's sim
-//   time has passed the profile's switch time (0.17 s to detail, 0.19 s to overview) after the
-//   change plus one exposure. A frame whose settings are already stale when it is due (the driver
-//   is still writing registers) is served black and stamped when the switch began: drop frames
-//   whose region or format is not what was set, or whose timestamp precedes the change (STACK.md).
+// - Frame timing in sim time (the twin is lockstep): the fake free-runs from
+//   arv_camera_create_stream on (start/stop are ignored) and calls the fill at once; the fill
+//   waits until the twin's sim time reaches the frame's exposure end, one frame period
+//   (CameraOptions::frame_rate_hz) after the last. When a frame's settings (AOI, binning, pixel
+//   format, exposure) differ from the last frame served, the frame is held until the profile's
+//   switch time (0.17 s to detail, 0.19 s to overview) after the change plus one exposure. A
+//   frame whose settings are already stale while it waits (the driver is still writing
+//   registers) is served black and stamped before the change: drop frames whose region or format
+//   is not what was set, or whose timestamp precedes the change (STACK.md).
+//   IdleBeyond tells the twin when every frame due has been served, so that it can wait for the
+//   driver to take them before advancing (the agent's camera lockstep, docs/camera.md).
 // - Timestamps: every buffer's timestamp is the sim time of its exposure start, in nanoseconds.
 // - Settings the camera would reject that still reach the registers (range checks off): the frame
 //   is served black and last_error() says why.
@@ -47,7 +50,7 @@ struct AravisFakeCameraStats {
   uint64_t frames_rendered = 0;  // served with the twin's image
   uint64_t frames_blank = 0;     // served black: settings stale, invalid, or no state yet
   uint64_t switches = 0;         // settings changes that cost a profile's switch time
-  uint64_t stalled = 0;          // switches the sim did not advance through in time (served anyway)
+  uint64_t stalled = 0;          // fills that gave up: the twin stood still for 10 s (wall clock)
   double last_render_ms = 0;     // wall-clock time of the last render
 };
 
@@ -85,9 +88,10 @@ class AravisFakeCamera {
   // from the fake's own pattern. The destructor calls it.
   void Close();
 
-  // How long a fill waits for the sim to pass a switch before serving the frame anyway (wall
-  // clock).
-  void set_max_wait_s(double seconds);
+  // Returns whether the camera has served every frame due by now and waits, with settings still
+  // those in its registers, for sim time to pass a later frame's exposure end (or is closed);
+  // *frames_served: the buffers filled so far, rendered or black. Any thread.
+  bool IdleBeyond(Time now, uint64_t* frames_served) const;
 
  private:
   struct Impl;

@@ -48,9 +48,10 @@ bool ParseCameraOptions(const YAML::Node& section, config::YamlChecker* checker,
   }
   if (const YAML::Node p = section["profiles"]) {
     const std::string wp = w + ".profiles";
-    checker->OnlyKeys(p, wp, {"to_detail_s", "to_overview_s"});
+    checker->OnlyKeys(p, wp, {"to_detail_s", "to_overview_s", "frame_rate_hz"});
     checker->NumberIn(p, "to_detail_s", wp, 0, 10, &o.to_detail_s);
     checker->NumberIn(p, "to_overview_s", wp, 0, 10, &o.to_overview_s);
+    checker->NumberIn(p, "frame_rate_hz", wp, 0.1, 500, &o.frame_rate_hz);
   }
   if (const YAML::Node l = section["leds"]) {
     const std::string wl = w + ".leds";

@@ -50,6 +50,8 @@ struct CameraOptions {
   // Camera profiles (paper, section 4.2): time to apply new settings.
   double to_detail_s = 0.17;    // to unbinned settings (AOI, exposure, image mode)
   double to_overview_s = 0.19;  // to binned settings (the extra binning write)
+  // Free-running frame rate, in sim time (the in-process fake's default of 25 Hz).
+  double frame_rate_hz = 25;
   // LEDs, fixed beside the lens on the tilting head: positions in the camera frame (x right, y
   // down, z forward), radiant intensity of each (isotropic).
   std::vector<Eigen::Vector3d> led_positions_camera_m = {Eigen::Vector3d(-0.06, 0, 0),
@@ -172,6 +174,11 @@ class CameraSim {
   // untouched). Reuses its buffers: no allocation unless the readout grew.
   std::string Render(const CameraFrameRequest& request, const CameraMountState& exposure_start,
                      const CameraMountState& exposure_end, uint8_t* out, size_t out_bytes);
+
+  // Restarts the noise sequence from seed: the twin's camera seeds each frame from its camera's
+  // seed and the frame's exposure time, so a frame's noise does not depend on how many frames
+  // were rendered before it.
+  void SetNoiseSeed(uint64_t seed) { rng_.seed(seed); }
 
   // As Render, from the camera's poses at the exposure's start and end.
   std::string RenderFromPoses(const CameraFrameRequest& request,

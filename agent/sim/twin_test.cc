@@ -47,7 +47,8 @@ TEST(TwinTest, ShippedConfigLoadsEveryDevice) {
   EXPECT_DOUBLE_EQ(c.vehicle.size_m.x(), 0.69);
   EXPECT_EQ(c.laser.beams, 1081);
   EXPECT_GE(c.vehicle.physics_rate_hz, 500);
-  EXPECT_EQ(c.range_sensors.model, RangeSensorModel::kLeddar);  // a 21 m chamber: the paper's choice
+  EXPECT_EQ(c.range_sensors.model,
+            RangeSensorModel::kLeddar);  // a 21 m chamber: the paper's choice
   EXPECT_GE(c.ir_tracking.cameras.size(), 2u);
 }
 
@@ -175,6 +176,8 @@ TEST(TwinTest, TheCameraServesTheBoilerThroughAravis) {
     }
     arv_stream_push_buffer(stream, b);
   }
+  // The fill waits for sim time: released first, the stream's thread ends.
+  twin->camera()->Close();
   g_object_unref(stream);
   EXPECT_TRUE(rendered) << twin->camera()->last_error();
   EXPECT_GT(mean, 1.0) << "the LEDs light the wall 5.7 m ahead";

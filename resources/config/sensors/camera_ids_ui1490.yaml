@@ -18,6 +18,7 @@ camera:
   profiles:                    # paper, section 4.2: measured time to apply new settings
     to_detail_s: 0.17          # AOI, exposure, image mode
     to_overview_s: 0.19        # the same and binning
+    frame_rate_hz: 25          # free-running, in sim time (the Aravis fake's default)
   leds:
     intensity_w_per_sr: 1.5    # each, radiant intensity (typical high-power white LED)
     positions_camera_m: [[-0.06, 0, 0], [0.06, 0, 0]]   # beside the lens (camera frame: x right, y down, z forward)
