@@ -103,7 +103,9 @@ if(KESTREL_BUILD_TESTS)
                   LIBS kestrel_ocu_widgets kestrel_ocu_testing OFFSCREEN)
   kestrel_qt_test(ocu_app_test SOURCES app/app_test.cc LIBS kestrel_ocu_app
                   OFFSCREEN)
-  kestrel_qt_test(link_status_test SOURCES widgets/link_status_test.cc
+  # The status widgets (link status, vehicle panel) share link_status_test.cc's main.
+  kestrel_qt_test(status_widgets_test SOURCES widgets/link_status_test.cc
+                  widgets/vehicle_panel_test.cc
                   LIBS kestrel_ocu_widgets kestrel_ocu_testing OFFSCREEN)
 endif()
 

@@ -11,6 +11,8 @@ add_library(kestrel_ocu_joystick
   input/joystick_settings.h
   input/joystick_teleop.cc
   input/joystick_teleop.h
+  input/virtual_point.cc
+  input/virtual_point.h
   widgets/joystick_calibration_dialog.cc
   widgets/joystick_calibration_dialog.h
   widgets/virtual_joystick.cc
@@ -24,7 +26,7 @@ target_link_libraries(kestrel_ocu_joystick
 
 if(KESTREL_BUILD_TESTS)
   kestrel_test(joystick_pipeline_test SOURCES input/joystick_pipeline_test.cc
-               LIBS kestrel_ocu_joystick)
+               input/virtual_point_test.cc LIBS kestrel_ocu_joystick)
   kestrel_test(joystick_settings_test SOURCES input/joystick_settings_test.cc
                LIBS kestrel_ocu_joystick)
   # Real SDL with virtual joysticks; no display and no hardware needed.

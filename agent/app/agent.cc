@@ -386,6 +386,14 @@ void Agent::PublishTelemetry(Time now) {
       static_cast<uint16_t>(std::min<size_t>(0xFFFF, localization_->slam().walls().size()));
   l.levels =
       static_cast<uint16_t>(std::min<size_t>(0xFFFF, localization_->altitude().levels().size()));
+  const slam::AltitudeEstimator& altitude = localization_->altitude();
+  if (altitude.initialized()) {
+    const Eigen::Vector2d xy = e.world_T_body.translation().head<2>();
+    if (const slam::Level* g = altitude.LevelAround(slam::LevelKind::kGround, xy, altitude.z_m()))
+      l.ground_level_m = static_cast<float>(g->elevation_m);
+    if (const slam::Level* c = altitude.LevelAround(slam::LevelKind::kCeiling, xy, altitude.z_m()))
+      l.ceiling_level_m = static_cast<float>(c->elevation_m);
+  }
   l.reason = e.health.reason;
   link_->Broadcast(l, now);
 }

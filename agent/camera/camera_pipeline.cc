@@ -465,6 +465,12 @@ protocol::CameraStatus CameraPipeline::Status(Time now) const {
   s.adaptive = interleave_options_.overviews_per_detail == 0 ? 1 : 0;
   s.overviews_per_detail = static_cast<uint8_t>(st.choice.overviews_per_detail);
   s.interleave_limit = InterleaveBoundName(st.choice.bound);
+  s.sensor_px[0] = static_cast<uint16_t>(options_.sensor.width_px);
+  s.sensor_px[1] = static_cast<uint16_t>(options_.sensor.height_px);
+  s.focal_px[0] = static_cast<float>(options_.sensor.fx_px);
+  s.focal_px[1] = static_cast<float>(options_.sensor.fy_px);
+  s.principal_px[0] = static_cast<float>(options_.sensor.cx_px);
+  s.principal_px[1] = static_cast<float>(options_.sensor.cy_px);
   s.overview_fps = static_cast<float>(st.overview_rate_hz);
   s.detail_fps = static_cast<float>(st.detail_rate_hz);
   FillTiming(st.switch_to_detail, s.switch_to_detail_s);

@@ -385,4 +385,17 @@ const Level* AltitudeEstimator::FindLevel(int id) const {
   return nullptr;
 }
 
+const Level* AltitudeEstimator::LevelAround(LevelKind kind, const Eigen::Vector2d& xy_world_m,
+                                            double z_m, double reach_m) const {
+  const Level* best = nullptr;
+  for (const Level& l : levels_) {
+    if (l.kind != kind || l.sloped || l.DistanceTo(xy_world_m) > reach_m) continue;
+    const bool on_side = kind == LevelKind::kGround ? l.elevation_m < z_m : l.elevation_m > z_m;
+    if (!on_side) continue;
+    if (best == nullptr || std::abs(l.elevation_m - z_m) < std::abs(best->elevation_m - z_m))
+      best = &l;
+  }
+  return best;
+}
+
 }  // namespace kestrel::agent::slam

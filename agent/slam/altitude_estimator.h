@@ -197,6 +197,11 @@ class AltitudeEstimator {
   const std::vector<Level>& levels() const { return levels_; }
   // Returns the level with id, or nullptr.
   const Level* FindLevel(int id) const;
+  // Returns the level of kind nearest the vehicle's altitude z_m on its side (ground: the highest
+  // below, ceiling: the lowest above) among the flat levels observed within reach_m of
+  // xy_world_m, or nullptr: what the operator sees as "the ground below, the ceiling above".
+  const Level* LevelAround(LevelKind kind, const Eigen::Vector2d& xy_world_m, double z_m,
+                           double reach_m = 0.5) const;
 
  private:
   RangeUpdateResult Update(LevelKind kind, double vertical_range_m,

@@ -249,6 +249,21 @@ TEST(AltitudeEstimatorTest, TwoFloorFlightMapsBothFloors) {
   EXPECT_NE(OnlyLevelNear(est, LevelKind::kGround, 3.2, 0.05), nullptr);
   EXPECT_NE(OnlyLevelNear(est, LevelKind::kCeiling, 3.0, 0.05), nullptr);
   EXPECT_NE(OnlyLevelNear(est, LevelKind::kCeiling, 6.2, 0.05), nullptr);
+  // Upstairs, the ground below is the slab and the ceiling above the roof; downstairs, away from
+  // the opening, the floor and the slab's underside; beyond every observation, nothing.
+  const Level* ground_up = est.LevelAround(LevelKind::kGround, Eigen::Vector2d(8, 0), 4.5);
+  const Level* ceiling_up = est.LevelAround(LevelKind::kCeiling, Eigen::Vector2d(8, 0), 4.5);
+  ASSERT_NE(ground_up, nullptr);
+  ASSERT_NE(ceiling_up, nullptr);
+  EXPECT_NEAR(ground_up->elevation_m, 3.2, 0.05);
+  EXPECT_NEAR(ceiling_up->elevation_m, 6.2, 0.05);
+  const Level* ground_down = est.LevelAround(LevelKind::kGround, Eigen::Vector2d(1, 0), 1.5);
+  const Level* ceiling_down = est.LevelAround(LevelKind::kCeiling, Eigen::Vector2d(1, 0), 1.5);
+  ASSERT_NE(ground_down, nullptr);
+  ASSERT_NE(ceiling_down, nullptr);
+  EXPECT_NEAR(ground_down->elevation_m, 0.0, 0.05);
+  EXPECT_NEAR(ceiling_down->elevation_m, 3.0, 0.05);
+  EXPECT_EQ(est.LevelAround(LevelKind::kGround, Eigen::Vector2d(30, 0), 1.5), nullptr);
 }
 
 TEST(AltitudeEstimatorTest, CeilingAloneKeepsTheAltitude) {

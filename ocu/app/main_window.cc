@@ -48,7 +48,7 @@ MainWindow::MainWindow(model::LinkClient* link, const ConnectionSettings& settin
     : QMainWindow(parent), link_(link), settings_(settings) {
   vehicle_ = new model::VehicleStateModel(link_, this);
   polar_view_ = new widgets::PolarView(this);
-  vehicle_panel_ = new widgets::VehiclePanel(vehicle_, this);
+  vehicle_panel_ = new widgets::VehiclePanel(vehicle_, link_, this);
   event_log_ = new widgets::EventLog(this);
   link_status_ = new widgets::LinkStatus(link_, this);
 
@@ -215,6 +215,17 @@ MainWindow::MainWindow(model::LinkClient* link, const ConnectionSettings& settin
   connect(joystick_, &input::JoystickTeleop::velocityCommand, link_,
           &model::LinkClient::sendVelocity);
   connect(joystick_, &input::JoystickTeleop::holdCommand, link_, &model::LinkClient::hold);
+  connect(joystick_, &input::JoystickTeleop::virtualPointCommand, link_,
+          &model::LinkClient::sendVirtualPoint);
+  // The virtual point starts on the vehicle's estimated position (telemetry).
+  joystick_->SetVehiclePose([this]() -> std::optional<input::PointPose> {
+    if (!vehicle_->valid()) return std::nullopt;
+    return input::PointPose{vehicle_->xM(), vehicle_->yM(), vehicle_->zM(), vehicle_->yawRad()};
+  });
+  connect(joystick_, &input::JoystickTeleop::steeringChanged, this,
+          [this](input::JoystickTeleop::Steering, const QString& text) {
+            event_log_->addEntry(kInfo, text);
+          });
   connect(joystick_, &input::JoystickTeleop::gateChanged, this,
           [this](input::JoystickTeleop::Gate, const QString& why) {
             if (!why.isEmpty()) statusBar()->showMessage(why, 5000);
@@ -291,12 +302,21 @@ MainWindow::~MainWindow() {
 
 namespace {
 
-// The inspection camera's sensor (the twin's and the paper's: 3840 × 2748 px of 1.67 µm behind an
-// 8 mm lens); the link does not carry the intrinsics yet.
-const geometry::PinholeIntrinsics& InspectionSensor() {
-  static const geometry::PinholeIntrinsics sensor =
-      geometry::IntrinsicsFromSensor(3840, 2748, 1.67e-6, 8e-3);
-  return sensor;
+// The inspection camera's sensor as the agent's camera status gives it; nothing before the first
+// status (or from an agent that does not know its camera).
+std::optional<geometry::PinholeIntrinsics> InspectionSensor(
+    const std::optional<protocol::CameraStatus>& status) {
+  if (!status || status->sensor_px[0] == 0 || status->sensor_px[1] == 0 ||
+      !(status->focal_px[0] > 0 && status->focal_px[1] > 0))
+    return std::nullopt;
+  geometry::PinholeIntrinsics k;
+  k.width_px = status->sensor_px[0];
+  k.height_px = status->sensor_px[1];
+  k.fx_px = status->focal_px[0];
+  k.fy_px = status->focal_px[1];
+  k.cx_px = status->principal_px[0];
+  k.cy_px = status->principal_px[1];
+  return k;
 }
 
 Eigen::Isometry3d CameraPose(const protocol::VideoFrame& f) {
@@ -348,9 +368,10 @@ void MainWindow::ConnectMap() {
   // Stills go into the 3D view where they were taken.
   connect(inspection_->gallery(), &widgets::DetailGallery::stillAdded, this, [this](int index) {
     const widgets::DetailGallery::Still& still = inspection_->gallery()->still(index);
-    if (!still.frame.pose_valid || !link_->camera()) return;
+    const std::optional<geometry::PinholeIntrinsics> sensor = InspectionSensor(link_->camera());
+    if (!still.frame.pose_valid || !sensor) return;
     map_view_->addDetailImage(still.image, CameraPose(still.frame),
-                              ReadoutOf(still.frame).ReadoutIntrinsics(InspectionSensor()),
+                              ReadoutOf(still.frame).ReadoutIntrinsics(*sensor),
                               link_->camera()->object_distance_m);
   });
 }
@@ -373,16 +394,19 @@ void MainWindow::OnMapCloud() {
 }
 
 void MainWindow::OnVideoFrameForMap(const protocol::VideoFrame& frame, bool detail) {
-  if (!frame.pose_valid || frame.aoi_px[2] == 0 || frame.aoi_px[3] == 0) return;
+  const std::optional<geometry::PinholeIntrinsics> sensor_intrinsics =
+      InspectionSensor(link_->camera());
+  if (!frame.pose_valid || frame.aoi_px[2] == 0 || frame.aoi_px[3] == 0 || !sensor_intrinsics)
+    return;
   const Eigen::Isometry3d pose = CameraPose(frame);
-  const geometry::PinholeIntrinsics image = ReadoutOf(frame).ReadoutIntrinsics(InspectionSensor());
+  const geometry::PinholeIntrinsics image = ReadoutOf(frame).ReadoutIntrinsics(*sensor_intrinsics);
   const double distance = link_->camera() && link_->camera()->object_distance_m > 0
                               ? link_->camera()->object_distance_m
                               : 1.5;
   map_view_->setCameraFrustum(pose, image, distance);
   if (detail && link_->camera() && link_->camera()->aoi_state != protocol::AoiState::kNone) {
     // The object: at its distance along the ray through the detail's centre.
-    const geometry::PinholeCamera sensor(InspectionSensor());
+    const geometry::PinholeCamera sensor(*sensor_intrinsics);
     const Eigen::Vector2d centre(frame.aoi_px[0] + frame.aoi_px[2] / 2.0,
                                  frame.aoi_px[1] + frame.aoi_px[3] / 2.0);
     map_view_->setAoiPoint(pose * (sensor.Ray(centre) * distance));
@@ -489,10 +513,8 @@ void MainWindow::OnJoystickAction(input::JoystickAction action) {
     case input::JoystickAction::kEmergencyLand:  // the protocol's land is the quickest descent
       link_->land();
       break;
-    case input::JoystickAction::kModeVelocity:
+    case input::JoystickAction::kModeVelocity:  // JoystickTeleop switched; steeringChanged
     case input::JoystickAction::kModeVirtualPoint:
-      event_log_->addEntry(kWarning, tr("%1: not available from the OCU yet")
-                                         .arg(QString::fromUtf8(input::DisplayName(action))));
       break;
   }
 }

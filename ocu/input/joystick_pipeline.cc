@@ -131,13 +131,16 @@ JoystickMapping DefaultJoystickMapping(bool game_controller, int axis_count) {
     bind(JoystickChannel::kForward, 1);
     bind(JoystickChannel::kYawRate, 2);
     bind(JoystickChannel::kUp, 3);
-    // SDL_CONTROLLER_BUTTON_A, B, X, Y, LEFTSHOULDER, RIGHTSHOULDER = 0, 1, 2, 3, 9, 10.
+    // SDL_CONTROLLER_BUTTON_A, B, X, Y, LEFTSHOULDER, RIGHTSHOULDER = 0, 1, 2, 3, 9, 10;
+    // DPAD_LEFT, DPAD_RIGHT = 13, 14.
     button(JoystickAction::kCaptureStill, 0);
     button(JoystickAction::kHold, 1);
     button(JoystickAction::kToggleRecording, 2);
     button(JoystickAction::kTakeControl, 3);
     button(JoystickAction::kZoomOut, 9);
     button(JoystickAction::kZoomIn, 10);
+    button(JoystickAction::kModeVelocity, 13);
+    button(JoystickAction::kModeVirtualPoint, 14);
   } else {
     bind(JoystickChannel::kLeft, 0);
     bind(JoystickChannel::kForward, 1);

@@ -15,9 +15,11 @@ JoystickTeleop::JoystickTeleop(JoystickDevices* devices, QWidget* window, QSetti
       settings_(settings ? settings : own_settings_.get()),
       options_(options),
       debouncer_(Seconds(options.button_debounce_s)),
-      stream_(options.limits.command_rate_hz) {
+      stream_(options.limits.command_rate_hz),
+      point_(options.virtual_point) {
   qRegisterMetaType<JoystickAction>();
   qRegisterMetaType<Gate>();
+  qRegisterMetaType<Steering>();
   const auto start = std::chrono::steady_clock::now();
   clock_ = [start] {
     return std::chrono::duration_cast<Time>(std::chrono::steady_clock::now() - start);
@@ -32,6 +34,23 @@ JoystickTeleop::JoystickTeleop(JoystickDevices* devices, QWidget* window, QSetti
 void JoystickTeleop::SetEnabled(bool enabled) {
   enabled_ = enabled;
   OnPolled();
+}
+
+QString JoystickTeleop::SetSteering(Steering steering) {
+  if (steering == steering_) return QString();
+  if (steering == Steering::kVirtualPoint) {
+    const std::optional<PointPose> vehicle = vehicle_pose_ ? vehicle_pose_() : std::nullopt;
+    if (!vehicle) return QStringLiteral("virtual point: the vehicle's position is not known");
+    point_.Reset(*vehicle);
+  }
+  // Whatever the sticks commanded in the old steering ends with a hold.
+  Emit(stream_.Stop());
+  steering_ = steering;
+  last_point_time_.reset();
+  Q_EMIT steeringChanged(steering_, steering_ == Steering::kVirtualPoint
+                                        ? QStringLiteral("Joystick steers a virtual point")
+                                        : QStringLiteral("Joystick steers the velocity"));
+  return QString();
 }
 
 void JoystickTeleop::SetMapping(const JoystickMapping& mapping) {
@@ -94,8 +113,14 @@ void JoystickTeleop::OnPolled() {
   // Buttons are tracked even while paused, so that a press during the pause is not replayed.
   for (int button : debouncer_.Update(devices_->buttons(), now)) {
     for (JoystickAction action : mapping_.ActionsFor(button)) {
-      if (gate_ == Gate::kOpen || (gate_ != Gate::kDisabled && IsSafetyAction(action)))
+      if (gate_ == Gate::kOpen || (gate_ != Gate::kDisabled && IsSafetyAction(action))) {
+        if (action == JoystickAction::kModeVelocity) SetSteering(Steering::kVelocity);
+        if (action == JoystickAction::kModeVirtualPoint) {
+          if (const QString why = SetSteering(Steering::kVirtualPoint); !why.isEmpty())
+            Q_EMIT steeringChanged(steering_, why);
+        }
         Q_EMIT actionTriggered(action);
+      }
     }
   }
   if (gate_ == Gate::kOpen) {
@@ -106,7 +131,26 @@ void JoystickTeleop::OnPolled() {
 void JoystickTeleop::Emit(const std::optional<TeleopCommand>& command) {
   if (!command) return;
   if (command->hold) {
+    last_point_time_.reset();
     Q_EMIT holdCommand();
+  } else if (steering_ == Steering::kVirtualPoint) {
+    const std::optional<PointPose> vehicle = vehicle_pose_ ? vehicle_pose_() : std::nullopt;
+    if (!vehicle) {
+      // Position unknown (telemetry stopped): no point can be placed; the vehicle holds.
+      steering_ = Steering::kVelocity;
+      last_point_time_.reset();
+      Q_EMIT steeringChanged(steering_, QStringLiteral("virtual point ended: the vehicle's "
+                                                       "position is not known; holding"));
+      Q_EMIT holdCommand();
+      return;
+    }
+    const Time now = clock_();
+    // The first command after a rest moves the point by one command period.
+    const double dt_s = last_point_time_ ? ToSeconds(now - *last_point_time_)
+                                         : 1.0 / options_.limits.command_rate_hz;
+    last_point_time_ = now;
+    const PointPose p = point_.Move(*command, dt_s, *vehicle);
+    Q_EMIT virtualPointCommand(p.x_m, p.y_m, p.z_m, p.yaw_rad);
   } else {
     Q_EMIT velocityCommand(command->forward_mps, command->left_mps, command->up_mps,
                            command->yaw_rate_radps);

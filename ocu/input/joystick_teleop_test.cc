@@ -6,7 +6,9 @@
 #include <QSignalSpy>
 #include <QTemporaryDir>
 #include <QTest>
+#include <cmath>
 #include <memory>
+#include <optional>
 
 #include "ocu/input/joystick_settings.h"
 #include "ocu/input/joystick_test_helpers.h"
@@ -19,7 +21,7 @@ using Gate = JoystickTeleop::Gate;
 
 // The game controller's axes and buttons in SDL's order.
 constexpr int kLeftX = 0, kLeftY = 1, kRightX = 2, kRightY = 3;
-constexpr int kButtonA = 0, kButtonB = 1;
+constexpr int kButtonA = 0, kButtonB = 1, kDpadLeft = 13, kDpadRight = 14;
 
 class JoystickTeleopTest : public ::testing::Test {
  protected:
@@ -212,6 +214,54 @@ TEST_F(JoystickTeleopTest, FocusLossAndMinimizingStopSending) {
   const int sent = velocity.count();
   for (int i = 0; i < 10; ++i) Step();
   EXPECT_EQ(velocity.count(), sent);
+}
+
+// The mode buttons switch the sticks between velocity and a virtual point: the point starts on the
+// vehicle, moves at the stick's speed in the vehicle's heading frame, streams at 20 Hz, stops on
+// its leash; letting go holds; without a vehicle position the switch is refused with the reason.
+TEST_F(JoystickTeleopTest, ModeButtonsSteerAVirtualPoint) {
+  VirtualSdlJoystick pad("Kestrel test pad", true, 6, 15);
+  ASSERT_TRUE(PollUntilPresent(true));
+  std::optional<PointPose> vehicle;
+  teleop_->SetVehiclePose([&] { return vehicle; });
+  QSignalSpy velocity(teleop_.get(), &JoystickTeleop::velocityCommand);
+  QSignalSpy point(teleop_.get(), &JoystickTeleop::virtualPointCommand);
+  QSignalSpy hold(teleop_.get(), &JoystickTeleop::holdCommand);
+  QSignalSpy steering(teleop_.get(), &JoystickTeleop::steeringChanged);
+  auto press = [&](int button) {
+    pad.SetButton(button, true);
+    for (int i = 0; i < 5; ++i) Step();
+    pad.SetButton(button, false);
+    for (int i = 0; i < 5; ++i) Step();
+  };
+  press(kDpadRight);  // no telemetry yet
+  EXPECT_EQ(teleop_->steering(), JoystickTeleop::Steering::kVelocity);
+  ASSERT_EQ(steering.count(), 1);
+  EXPECT_TRUE(steering.last().at(1).toString().contains(QStringLiteral("not known")));
+
+  vehicle = PointPose{2, 3, 1.5, M_PI / 2};  // facing world +y
+  press(kDpadRight);
+  ASSERT_EQ(teleop_->steering(), JoystickTeleop::Steering::kVirtualPoint);
+  pad.SetAxis(kLeftY, kAxisRawMin);      // full forward: 0.5 m/s
+  for (int i = 0; i < 100; ++i) Step();  // one second
+  EXPECT_EQ(velocity.count(), 0);
+  ASSERT_EQ(point.count(), 20);
+  EXPECT_NEAR(point.at(0).at(1).toDouble(), 3.025, 1e-6);  // one 50 ms step
+  EXPECT_NEAR(point.last().at(0).toDouble(), 2.0, 1e-6);
+  EXPECT_NEAR(point.last().at(1).toDouble(), 3.5, 1e-6);
+  EXPECT_NEAR(point.last().at(2).toDouble(), 1.5, 1e-6);
+  EXPECT_NEAR(point.last().at(3).toDouble(), M_PI / 2, 1e-6);
+  for (int i = 0; i < 200; ++i) Step();  // the vehicle has not moved: the leash holds the point
+  EXPECT_NEAR(point.last().at(1).toDouble(), 4.0, 1e-6);
+  pad.SetAxis(kLeftY, 0);
+  Step();
+  EXPECT_EQ(hold.count(), 1);
+
+  press(kDpadLeft);
+  EXPECT_EQ(teleop_->steering(), JoystickTeleop::Steering::kVelocity);
+  pad.SetAxis(kLeftY, kAxisRawMin);
+  Step();
+  EXPECT_EQ(velocity.count(), 1);
 }
 
 TEST_F(JoystickTeleopTest, StoredMappingIsUsedForItsDevice) {

@@ -305,4 +305,15 @@ void LinkClient::sendVelocity(double forward_mps, double left_mps, double up_mps
                       AckHandler(protocol::CommandType::kVelocity));
 }
 
+void LinkClient::sendVirtualPoint(double x_m, double y_m, double z_m, double yaw_rad) {
+  if (!link_) return;
+  protocol::Command c;
+  c.type = protocol::CommandType::kVirtualPoint;
+  c.position_m[0] = static_cast<float>(x_m);
+  c.position_m[1] = static_cast<float>(y_m);
+  c.position_m[2] = static_cast<float>(z_m);
+  c.yaw_rad = static_cast<float>(yaw_rad);
+  link_->SendCommand(c, Now(), AckHandler(c.type));
+}
+
 }  // namespace kestrel::ocu::model

@@ -105,6 +105,9 @@ class LinkClient : public QObject {
   void releaseControl();
   // Sends a body-frame velocity setpoint (forward, left, up in m/s; yaw rate counter-clockwise).
   void sendVelocity(double forward_mps, double left_mps, double up_mps, double yaw_rate_radps);
+  // Sends a virtual point for the vehicle to follow (world frame, m; heading counter-clockwise
+  // from world x).
+  void sendVirtualPoint(double x_m, double y_m, double z_m, double yaw_rad);
   // Commands the vehicle to hold its position.
   void hold();
   // Commands a takeoff.

@@ -42,6 +42,8 @@ class VehicleStateModel : public QObject {
   double vyMps() const { return t_.velocity_mps[1]; }
   double vzMps() const { return t_.velocity_mps[2]; }
   double yawRad() const { return t_.attitude_rad[2]; }
+  double rollRad() const { return t_.attitude_rad[0]; }
+  double pitchRad() const { return t_.attitude_rad[1]; }
   // Height above the ground below the vehicle, in metres.
   double altitudeM() const { return t_.altitude_m; }
   // The flight mode's name ("hold", "velocity", ...), "unknown" before telemetry.
@@ -58,6 +60,10 @@ class VehicleStateModel : public QObject {
   double positionSigmaM() const { return l_.position_sigma_m; }
   double yawSigmaRad() const { return l_.yaw_sigma_rad; }
   double altitudeSigmaM() const { return l_.altitude_sigma_m; }
+  // World elevations of the ground level below and the ceiling level above the vehicle in the
+  // altitude map; NaN while none is known there (or no status came).
+  double groundLevelM() const { return localization_valid_ ? l_.ground_level_m : NAN; }
+  double ceilingLevelM() const { return localization_valid_ ? l_.ceiling_level_m : NAN; }
 
   // Returns the world-frame velocity rotated into the vehicle's frame: {forward, left} in m/s.
   std::pair<double, double> BodyVelocityMps() const;

@@ -3,8 +3,10 @@
 #include <QVTKOpenGLNativeWidget.h>
 #include <vtkActor.h>
 #include <vtkArrowSource.h>
+#include <vtkCallbackCommand.h>
 #include <vtkCamera.h>
 #include <vtkCellArray.h>
+#include <vtkCommand.h>
 #include <vtkCubeSource.h>
 #include <vtkFloatArray.h>
 #include <vtkGenericOpenGLRenderWindow.h>
@@ -39,15 +41,36 @@ namespace {
 
 constexpr int kRenderIntervalMs = 33;
 constexpr double kTrajectoryMinStepM = 0.02;
+constexpr double kVehicleRedrawM = 0.01;
+constexpr double kVehicleRedrawRad = 1.0 * M_PI / 180;
 
-// A block of the cloud: its own polydata, so that a full block is never uploaded again.
-struct CloudBlock {
+// Points with their vertices and heights, drawn by one actor.
+struct PointSet {
   vtkNew<vtkPoints> points;
   vtkNew<vtkCellArray> vertices;
   vtkNew<vtkFloatArray> heights;
   vtkNew<vtkPolyData> data;
   vtkNew<vtkPolyDataMapper> mapper;
   vtkNew<vtkActor> actor;
+
+  void Add(const Eigen::Vector3f& p) {
+    const vtkIdType id = points->InsertNextPoint(p.x(), p.y(), p.z());
+    vertices->InsertNextCell(1, &id);
+    heights->InsertNextValue(p.z());
+  }
+  void Modified() {
+    points->Modified();
+    vertices->Modified();
+    heights->Modified();
+    data->Modified();
+  }
+};
+
+// A block of the cloud: its own polydata, so that a full block is never uploaded again, and its
+// every kCoarseStride-th point for the renders while the view moves.
+struct CloudBlock {
+  PointSet full;
+  PointSet coarse;
 };
 
 struct DetailImage {
@@ -100,6 +123,8 @@ struct MapView3D::Scene {
   vtkNew<vtkActor> vehicle_heading;
   bool have_vehicle = false;
   Eigen::Vector3d vehicle_position_m = Eigen::Vector3d::Zero();
+  Eigen::Vector3d drawn_vehicle_position_m = Eigen::Vector3d::Zero();  // at the last render asked
+  double drawn_vehicle_yaw_rad = 0;
 
   vtkNew<vtkPolyData> frustum_data;
   vtkNew<vtkActor> frustum_actor;
@@ -107,23 +132,32 @@ struct MapView3D::Scene {
   std::deque<DetailImage> images;
   bool follow = false;
 
+  bool coarse_shown = false;
+
+  void SetUp(PointSet* set, size_t capacity, float point_size, bool visible) {
+    set->points->SetDataTypeToFloat();
+    set->points->Allocate(static_cast<vtkIdType>(capacity));
+    set->vertices->AllocateEstimate(static_cast<vtkIdType>(capacity), 1);
+    set->heights->Allocate(static_cast<vtkIdType>(capacity));
+    set->data->SetPoints(set->points);
+    set->data->SetVerts(set->vertices);
+    set->data->GetPointData()->SetScalars(set->heights);
+    set->mapper->SetInputData(set->data);
+    set->mapper->SetLookupTable(height_colors);
+    set->mapper->SetScalarModeToUsePointData();
+    set->mapper->SetScalarRange(height_min_m, height_max_m);
+    set->actor->SetMapper(set->mapper);
+    set->actor->GetProperty()->SetPointSize(point_size);
+    set->actor->GetProperty()->LightingOff();  // the colour is the height, whatever the light
+    set->actor->SetVisibility(visible);
+    renderer->AddActor(set->actor);
+  }
+
   CloudBlock& AddBlock() {
     auto block = std::make_unique<CloudBlock>();
-    block->points->SetDataTypeToFloat();
-    block->points->Allocate(kCloudBlockPoints);
-    block->vertices->AllocateEstimate(kCloudBlockPoints, 1);
-    block->heights->Allocate(kCloudBlockPoints);
-    block->data->SetPoints(block->points);
-    block->data->SetVerts(block->vertices);
-    block->data->GetPointData()->SetScalars(block->heights);
-    block->mapper->SetInputData(block->data);
-    block->mapper->SetLookupTable(height_colors);
-    block->mapper->SetScalarModeToUsePointData();
-    block->mapper->SetScalarRange(height_min_m, height_max_m);
-    block->actor->SetMapper(block->mapper);
-    block->actor->GetProperty()->SetPointSize(2);
-    block->actor->GetProperty()->LightingOff();  // the colour is the height, whatever the light
-    renderer->AddActor(block->actor);
+    SetUp(&block->full, kCloudBlockPoints, 2, !coarse_shown);
+    // Bigger points: the thinned cloud still reads as walls.
+    SetUp(&block->coarse, kCloudBlockPoints / kCoarseStride + 1, 3, coarse_shown);
     cloud.push_back(std::move(block));
     return *cloud.back();
   }
@@ -138,7 +172,10 @@ struct MapView3D::Scene {
     have_heights = true;
     height_min_m = new_min;
     height_max_m = new_max;
-    for (auto& b : cloud) b->mapper->SetScalarRange(height_min_m, height_max_m);
+    for (auto& b : cloud) {
+      b->full.mapper->SetScalarRange(height_min_m, height_max_m);
+      b->coarse.mapper->SetScalarRange(height_min_m, height_max_m);
+    }
   }
 
   void RebuildTrajectory() {
@@ -220,6 +257,26 @@ MapView3D::MapView3D(QWidget* parent) : QWidget(parent), scene_(std::make_unique
   window->AddRenderer(s.renderer);
   vtkNew<vtkInteractorStyleTrackballCamera> style;
   vtk_widget_->interactor()->SetInteractorStyle(style);
+  still_timer_ = new QTimer(this);
+  still_timer_->setSingleShot(true);
+  still_timer_->setInterval(kStillRenderDelayMs);
+  connect(still_timer_, &QTimer::timeout, this, &MapView3D::renderStill);
+  // Orbiting, panning and zooming render through the interactor: coarse from the first move of
+  // a drag, the full cloud once it ends and the view stood still.
+  vtkNew<vtkCallbackCommand> interaction;
+  interaction->SetClientData(this);
+  interaction->SetCallback([](vtkObject*, unsigned long event, void* client, void*) {
+    auto* view = static_cast<MapView3D*>(client);
+    if (view->scene_->cloud_points <= kFullDetailMaxPoints) return;
+    if (event == vtkCommand::StartInteractionEvent) {
+      view->still_timer_->stop();
+      view->ShowCoarse(true);
+    } else {
+      view->still_timer_->start();
+    }
+  });
+  style->AddObserver(vtkCommand::StartInteractionEvent, interaction);
+  style->AddObserver(vtkCommand::EndInteractionEvent, interaction);
 
   follow_button_ = new QToolButton(this);
   follow_button_->setText(tr("Follow vehicle"));
@@ -259,21 +316,17 @@ void MapView3D::appendCloudPoints(const std::vector<Eigen::Vector3f>& points_wor
   while (i < count) {
     CloudBlock& block =
         (s.cloud.empty() ||
-         static_cast<size_t>(s.cloud.back()->points->GetNumberOfPoints()) >= kCloudBlockPoints)
+         static_cast<size_t>(s.cloud.back()->full.points->GetNumberOfPoints()) >= kCloudBlockPoints)
             ? s.AddBlock()
             : *s.cloud.back();
-    const size_t in_block = static_cast<size_t>(block.points->GetNumberOfPoints());
+    const size_t in_block = static_cast<size_t>(block.full.points->GetNumberOfPoints());
     const size_t n = std::min(count - i, kCloudBlockPoints - in_block);
     for (size_t j = 0; j < n; ++j, ++i) {
-      const Eigen::Vector3f& p = points_world_m[i];
-      const vtkIdType id = block.points->InsertNextPoint(p.x(), p.y(), p.z());
-      block.vertices->InsertNextCell(1, &id);
-      block.heights->InsertNextValue(p.z());
+      block.full.Add(points_world_m[i]);
+      if ((s.cloud_points + i) % kCoarseStride == 0) block.coarse.Add(points_world_m[i]);
     }
-    block.points->Modified();
-    block.vertices->Modified();
-    block.heights->Modified();
-    block.data->Modified();
+    block.full.Modified();
+    block.coarse.Modified();
   }
   s.cloud_points += count;
   ScheduleRender();
@@ -281,7 +334,10 @@ void MapView3D::appendCloudPoints(const std::vector<Eigen::Vector3f>& points_wor
 
 void MapView3D::clearCloud() {
   Scene& s = *scene_;
-  for (auto& b : s.cloud) s.renderer->RemoveActor(b->actor);
+  for (auto& b : s.cloud) {
+    s.renderer->RemoveActor(b->full.actor);
+    s.renderer->RemoveActor(b->coarse.actor);
+  }
   s.cloud.clear();
   s.cloud_points = 0;
   s.cloud_dropped = 0;
@@ -337,9 +393,19 @@ void MapView3D::setVehiclePose(const Eigen::Vector3d& position_world_m, double y
     camera->SetPosition(position[0] + delta.x(), position[1] + delta.y(), position[2] + delta.z());
     s.renderer->ResetCameraClippingRange();
   }
+  // A hovering vehicle's estimate wanders by millimetres: not worth a render (which would keep a
+  // large cloud coarse), until it moved visibly.
+  const bool moved =
+      !s.have_vehicle ||
+      (position_world_m - s.drawn_vehicle_position_m).norm() >= kVehicleRedrawM ||
+      std::abs(std::remainder(yaw_rad - s.drawn_vehicle_yaw_rad, 2 * M_PI)) >= kVehicleRedrawRad;
   s.vehicle_position_m = position_world_m;
   s.have_vehicle = true;
-  ScheduleRender();
+  if (moved) {
+    s.drawn_vehicle_position_m = position_world_m;
+    s.drawn_vehicle_yaw_rad = yaw_rad;
+    ScheduleRender();
+  }
 }
 
 void MapView3D::setCameraFrustum(const Eigen::Isometry3d& world_T_camera,
@@ -463,7 +529,29 @@ QVTKOpenGLNativeWidget* MapView3D::renderWidget() const { return vtk_widget_; }
 
 void MapView3D::renderNow() {
   render_pending_ = false;
+  const bool coarse = scene_->cloud_points > kFullDetailMaxPoints;
+  ShowCoarse(coarse);
   vtk_widget_->renderWindow()->Render();
+  if (coarse) still_timer_->start();  // restarted by every change
+}
+
+void MapView3D::renderStill() {
+  render_pending_ = false;
+  still_timer_->stop();
+  ShowCoarse(false);
+  vtk_widget_->renderWindow()->Render();
+}
+
+bool MapView3D::showingCoarseCloud() const { return scene_->coarse_shown; }
+
+void MapView3D::ShowCoarse(bool coarse) {
+  Scene& s = *scene_;
+  if (s.coarse_shown == coarse) return;
+  s.coarse_shown = coarse;
+  for (auto& b : s.cloud) {
+    b->full.actor->SetVisibility(!coarse);
+    b->coarse.actor->SetVisibility(coarse);
+  }
 }
 
 void MapView3D::ScheduleRender() {

@@ -6,8 +6,11 @@
 // (points, poses, images) so that the widget knows nothing of the link.
 //
 // The cloud is kept in blocks of kCloudBlockPoints points, each its own polydata and actor:
-// appending touches only the last block, so the GPU re-uploads at most one block per update and a
-// million points stay fluid.
+// appending touches only the last block, so the GPU re-uploads at most one block per update.
+// Level of detail: above kFullDetailMaxPoints, the renders that follow changes (orbiting, the
+// vehicle moving, new points) draw every kCoarseStride-th point only, and kStillRenderDelayMs
+// after the last change one render draws them all; so a million points stay fluid while the view
+// moves, and the whole cloud shows once it stands still (the idea of VTK's LOD actors).
 //
 // QSurfaceFormat::setDefaultFormat(QVTKOpenGLNativeWidget::defaultFormat()) must be called before
 // the QApplication is constructed.
@@ -34,6 +37,9 @@ class MapView3D : public QWidget {
   static constexpr size_t kMaxCloudPoints = 2000000;  // as VehicleLinkOptions::max_map_points
   static constexpr size_t kMaxTrajectoryPoints = 100000;
   static constexpr size_t kMaxDetailImages = 64;
+  static constexpr size_t kFullDetailMaxPoints = 250000;
+  static constexpr size_t kCoarseStride = 25;
+  static constexpr int kStillRenderDelayMs = 400;
 
   explicit MapView3D(QWidget* parent = nullptr);
   ~MapView3D() override;
@@ -81,17 +87,25 @@ class MapView3D : public QWidget {
 
   // The VTK widget, for screenshots (grabFramebuffer) and benchmarks.
   QVTKOpenGLNativeWidget* renderWidget() const;
-  // Renders at once; otherwise changes are rendered at most 30 times a second.
+  // Renders at once, as after a change (coarse above kFullDetailMaxPoints, the full cloud
+  // kStillRenderDelayMs later); otherwise changes are rendered at most 30 times a second.
   void renderNow();
+  // Renders the full cloud at once, as when the view stands still.
+  void renderStill();
+  // Whether the last render drew the thinned cloud.
+  bool showingCoarseCloud() const;
 
  private:
   struct Scene;
   void ScheduleRender();
+  // Shows the thinned or the full cloud for the renders to come.
+  void ShowCoarse(bool coarse);
 
   std::unique_ptr<Scene> scene_;
   QVTKOpenGLNativeWidget* vtk_widget_ = nullptr;
   QToolButton* follow_button_ = nullptr;
   bool render_pending_ = false;
+  class QTimer* still_timer_ = nullptr;
 };
 
 }  // namespace kestrel::ocu::widgets

@@ -125,6 +125,36 @@ TEST_F(MapView3DTest, AppendsPastABlockAndCountsWhatIsBeyondTheCap) {
   EXPECT_FALSE(Grab().isNull());
 }
 
+// Above kFullDetailMaxPoints the renders after a change draw every kCoarseStride-th point, and
+// the whole cloud is drawn once the view stood still; a smaller cloud is always drawn whole.
+TEST_F(MapView3DTest, ALargeCloudIsThinnedWhileTheViewMovesAndWholeWhenStill) {
+  // A dense wall: 301 × 1001 points 1 cm apart, x = 4, y in [-1.5, 1.5], z in [0, 1].
+  std::vector<Eigen::Vector3f> dense;
+  for (int iy = 0; iy <= 300; ++iy)
+    for (int iz = 0; iz <= 1000; ++iz) dense.emplace_back(4.0f, -1.5f + 0.01f * iy, 0.001f * iz);
+  std::vector<Eigen::Vector3f> small(dense.begin(), dense.begin() + 100000);
+  view_.appendCloudPoints(small);
+  view_.resetView();
+  view_.renderNow();
+  EXPECT_FALSE(view_.showingCoarseCloud());
+
+  view_.clearCloud();
+  view_.appendCloudPoints(dense);
+  ASSERT_GT(view_.cloudPoints(), MapView3D::kFullDetailMaxPoints);
+  view_.resetView();
+  Camera()->Zoom(8);  // close up, where the thinning shows as gaps
+  const QImage moving = Grab();
+  EXPECT_TRUE(view_.showingCoarseCloud());
+  QTest::qWait(MapView3D::kStillRenderDelayMs + 300);  // the still render
+  EXPECT_FALSE(view_.showingCoarseCloud());
+  const QImage still = view_.renderWidget()->grabFramebuffer();
+  const QColor background = still.pixelColor(0, 0);
+  const int lit_moving = CountPixels(moving, [&](QColor c) { return c != background; });
+  const int lit_still = CountPixels(still, [&](QColor c) { return c != background; });
+  EXPECT_GT(lit_moving, 1000) << "the thinned cloud still shows the wall";
+  EXPECT_GT(lit_still, lit_moving + lit_moving / 4) << "the still render draws every point";
+}
+
 TEST_F(MapView3DTest, DetailImagesFrustumAndAoiAreDrawnWhereTheCameraLooks) {
   QImage detail(64, 48, QImage::Format_RGB888);
   detail.fill(QColor(0, 255, 255));

@@ -88,6 +88,8 @@ void Compare(const LocalizationStatus& a, const LocalizationStatus& b, FieldDiff
   d("altitude_sigma_m", a.altitude_sigma_m, b.altitude_sigma_m);
   d("landmarks", a.landmarks, b.landmarks);
   d("levels", a.levels, b.levels);
+  d("ground_level_m", a.ground_level_m, b.ground_level_m);
+  d("ceiling_level_m", a.ceiling_level_m, b.ceiling_level_m);
   d("reason", a.reason, b.reason);
 }
 void Compare(const GuardState& a, const GuardState& b, FieldDiff& d, const std::string& prefix) {
@@ -204,6 +206,9 @@ void Compare(const CameraStatus& a, const CameraStatus& b, FieldDiff& d) {
   d("frames_recorded", a.frames_recorded, b.frames_recorded);
   d("record_errors", a.record_errors, b.record_errors);
   d("last_error", a.last_error, b.last_error);
+  d("sensor_px", a.sensor_px, b.sensor_px);
+  d("focal_px", a.focal_px, b.focal_px);
+  d("principal_px", a.principal_px, b.principal_px);
 }
 void Compare(const MapUpdate& a, const MapUpdate& b, FieldDiff& d) {
   d("time_us", a.time_us, b.time_us);

@@ -3,6 +3,7 @@
 // (catalog.h) gives each its id and channel. Units are in the field names; times are microseconds
 // on the sender's clock.
 
+#include <cmath>
 #include <cstdint>
 #include <limits>
 #include <optional>
@@ -128,7 +129,11 @@ struct LocalizationStatus {
   float altitude_sigma_m = 0;
   uint16_t landmarks = 0;  // walls in the map
   uint16_t levels = 0;     // ground and ceiling levels in the altitude map
-  std::string reason;      // why degraded or lost; empty when ok
+  // World elevations of the ground level below the vehicle and the ceiling level above it in
+  // the altitude map; NaN while none is known there.
+  float ground_level_m = NAN;
+  float ceiling_level_m = NAN;
+  std::string reason;  // why degraded or lost; empty when ok
 
   template <class S, class F>
   static void Fields(S& s, F& f) {
@@ -142,6 +147,8 @@ struct LocalizationStatus {
     f(s.altitude_sigma_m);
     f(s.landmarks);
     f(s.levels);
+    f(s.ground_level_m);
+    f(s.ceiling_level_m);
     f(s.reason);
   }
 };
@@ -262,10 +269,10 @@ struct VideoFrame {
   float exposure_us = 0;
   float gain_db = 0;
   float stabilization_shift_px[2] = {0, 0};  // detail: the shift applied (x right, y down)
-  float stabilization_score = 0;  // NCC of the match (the object's, when located by it), 0 none
+  float stabilization_score = 0;    // NCC of the match (the object's, when located by it), 0 none
   uint8_t stabilization_reset = 0;  // 1: restarted on this frame (the object's predicted place)
-  uint32_t object_id = 0;                    // the selected object it shows, 0 none
-  std::vector<uint8_t> data;                 // the encoded image
+  uint32_t object_id = 0;           // the selected object it shows, 0 none
+  std::vector<uint8_t> data;        // the encoded image
 
   template <class S, class F>
   static void Fields(S& s, F& f) {
@@ -321,6 +328,11 @@ struct CameraStatus {
   uint32_t frames_recorded = 0;
   uint32_t record_errors = 0;
   std::string last_error;  // the camera's or the recorder's, "" when none
+  // The full sensor's pinhole intrinsics (frames' aoi_px and binning are in its pixels): size,
+  // focal length and principal point in pixels; zero size while unknown.
+  uint16_t sensor_px[2] = {0, 0};
+  float focal_px[2] = {0, 0};
+  float principal_px[2] = {0, 0};
 
   template <class S, class F>
   static void Fields(S& s, F& f) {
@@ -347,6 +359,9 @@ struct CameraStatus {
     f(s.frames_recorded);
     f(s.record_errors);
     f(s.last_error);
+    f(s.sensor_px);
+    f(s.focal_px);
+    f(s.principal_px);
   }
 };
 

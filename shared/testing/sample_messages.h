@@ -92,6 +92,8 @@ inline protocol::LocalizationStatus SampleLocalizationStatus() {
   m.altitude_sigma_m = 0.012f;
   m.landmarks = 9;
   m.levels = 3;
+  m.ground_level_m = 0.75f;
+  m.ceiling_level_m = 3.5f;
   m.reason = "scan match score 0.30 below 0.35";
   return m;
 }
@@ -252,6 +254,12 @@ inline protocol::CameraStatus SampleCameraStatus() {
   m.frames_recorded = 321;
   m.record_errors = 1;
   m.last_error = "archive: disk full";
+  m.sensor_px[0] = 3840;
+  m.sensor_px[1] = 2748;
+  m.focal_px[0] = 4790.4f;
+  m.focal_px[1] = 4790.4f;
+  m.principal_px[0] = 1919.5f;
+  m.principal_px[1] = 1373.5f;
   return m;
 }
 
@@ -302,21 +310,11 @@ inline protocol::CameraCommand SampleCameraCommand() {
 
 // One sample of every message in the catalog, in catalog order.
 inline std::vector<protocol::Message> SampleMessages() {
-  return {SampleHeartbeat(),
-          SampleLinkStats(),
-          SampleTelemetry(),
-          SampleLaserScan(5),
-          SampleLocalizationStatus(),
-          SampleCollisionStatus(),
-          SampleVideoFrame(),
-          SampleCameraStatus(),
-          SampleMapUpdate(),
-          SampleCommand(),
-          SampleCommandAck(),
-          SampleEvent(),
-          SampleParamGet(),
-          SampleParamList(),
-          SampleParamSet(),
+  return {SampleHeartbeat(),    SampleLinkStats(),          SampleTelemetry(),
+          SampleLaserScan(5),   SampleLocalizationStatus(), SampleCollisionStatus(),
+          SampleVideoFrame(),   SampleCameraStatus(),       SampleMapUpdate(),
+          SampleCommand(),      SampleCommandAck(),         SampleEvent(),
+          SampleParamGet(),     SampleParamList(),          SampleParamSet(),
           SampleCameraCommand()};
 }
 

@@ -189,6 +189,12 @@ int main(int argc, char** argv) {
     frame_ms.push_back(Ms(Clock::now() - t0));
   }
   const double elapsed_s = Ms(Clock::now() - start) / 1000;
+  // The view standing still: one render of the whole cloud (above the map view's full-detail
+  // limit the frames above drew it thinned, as while the view moves).
+  const bool thinned = window.mapView()->showingCoarseCloud();
+  const Clock::time_point still_start = Clock::now();
+  window.mapView()->renderStill();
+  const double still_ms = Ms(Clock::now() - still_start);
   const Stats frames = Summarize(frame_ms);
   const Stats latency = Summarize(latency_ms);
   std::printf(
@@ -197,9 +203,10 @@ int main(int argc, char** argv) {
       "%zu},\n"
       " \"input_to_command_ms\": {\"mean\": %.2f, \"p95\": %.2f, \"max\": %.2f, \"presses\": "
       "%zu},\n"
+      " \"cloud_thinned_while_moving\": %s, \"still_render_ms\": %.1f,\n"
       " \"targets\": {\"fps_min\": 30, \"input_to_command_ms_max\": 50}}\n",
       window.mapView()->cloudPoints(), elapsed_s, scans, static_cast<unsigned long long>(frame_id),
       static_cast<double>(frames.n) / elapsed_s, frames.mean, frames.p95, frames.max, frames.n,
-      latency.mean, latency.p95, latency.max, latency.n);
+      latency.mean, latency.p95, latency.max, latency.n, thinned ? "true" : "false", still_ms);
   return 0;
 }
