@@ -19,7 +19,9 @@ using sim::AravisFakeCamera;
 using sim::BodyState;
 using sim::testing::FakePatchWall;
 
-constexpr double kGrabTimeoutS = 5;  // generous: the twin renders every frame on a shared CPU
+// Generous: the twin renders every frame on a shared CPU. On the twin's camera a Grab waits on the
+// camera's clock, which SimClock runs about 5× faster than the wall clock: 20 s is about 4 s.
+constexpr double kGrabTimeoutS = 20;
 
 using sim::testing::Hover;
 using sim::testing::SimClock;
@@ -233,7 +235,7 @@ TEST_F(TwinCameraTest, FramesExposedBeforeTheSettingsAreDropped) {
   ASSERT_NO_FATAL_FAILURE(OpenDriver(Seconds(100)));
   ASSERT_EQ(camera_->Apply(detail_), "");
   std::string error;
-  EXPECT_FALSE(camera_->Grab(1.0, &error));
+  EXPECT_FALSE(camera_->Grab(kGrabTimeoutS, &error));
   EXPECT_NE(error.find("stale frames dropped"), std::string::npos) << error;
   EXPECT_GE(camera_->stats().dropped_before_settings, 2u);
   EXPECT_EQ(camera_->stats().frames_delivered, 0u);

@@ -330,7 +330,8 @@ struct AravisFakeCamera::Impl {
       published.wait_for(lock, std::chrono::milliseconds(5));
       if (StaleLocked(request) ||
           (was_acquiring && arv_fake_camera_get_acquisition_status(fake) == 0)) {
-        stale = true;  // the driver is writing settings: this frame never gets exposed
+        // The driver is writing settings or stopped acquiring: this frame never gets exposed.
+        stale = true;
         break;
       }
       if (Latest() != seen) {

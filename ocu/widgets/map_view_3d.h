@@ -37,8 +37,8 @@ class MapView3D : public QWidget {
   static constexpr size_t kMaxCloudPoints = 2000000;  // as VehicleLinkOptions::max_map_points
   static constexpr size_t kMaxTrajectoryPoints = 100000;
   static constexpr size_t kMaxDetailImages = 64;
-  static constexpr size_t kFullDetailMaxPoints = 250000;
-  static constexpr size_t kCoarseStride = 25;
+  static constexpr size_t kFullDetailMaxPoints = 80000;
+  static constexpr size_t kCoarseStride = 64;
   static constexpr int kStillRenderDelayMs = 400;
 
   explicit MapView3D(QWidget* parent = nullptr);

@@ -132,7 +132,8 @@ TEST_F(MapView3DTest, ALargeCloudIsThinnedWhileTheViewMovesAndWholeWhenStill) {
   std::vector<Eigen::Vector3f> dense;
   for (int iy = 0; iy <= 300; ++iy)
     for (int iz = 0; iz <= 1000; ++iz) dense.emplace_back(4.0f, -1.5f + 0.01f * iy, 0.001f * iz);
-  std::vector<Eigen::Vector3f> small(dense.begin(), dense.begin() + 100000);
+  std::vector<Eigen::Vector3f> small(dense.begin(),
+                                     dense.begin() + MapView3D::kFullDetailMaxPoints);
   view_.appendCloudPoints(small);
   view_.resetView();
   view_.renderNow();

@@ -1,6 +1,7 @@
 // kestrel-map3d-bench: the 3D view's cost with a large wall cloud. Fills the cloud the way the
 // link does (4096 points per update, rendered after each), then orbits the view; prints JSON with
-// the frame time at 1 million points and the cost of one update there. Run it under a display
+// the frame time at 1 million points (the thinned cloud, as while the view moves), the one render
+// of the whole cloud once it stands still, and the cost of one update there. Run it under a display
 // (xvfb-run -a -s "-screen 0 1280x1024x24" kestrel-map3d-bench); not part of the test run.
 
 #include <QVTKOpenGLNativeWidget.h>
@@ -117,15 +118,20 @@ int main(int argc, char** argv) {
     render();
     frame_ms.push_back(Milliseconds(Clock::now() - t0));
   }
+  const Clock::time_point still_start = Clock::now();
+  view.renderStill();
+  window->WaitForCompletion();
+  const double still_ms = Milliseconds(Clock::now() - still_start);
   const Stats frames = Summarize(frame_ms);
   const Stats updates = Summarize(update_ms);
   std::printf(
       "{\"points\": %zu, \"viewport_px\": [1280, 720], \"renderer\": \"%s\",\n"
       " \"orbit_frame_ms\": {\"mean\": %.2f, \"p95\": %.2f, \"max\": %.2f, \"frames\": %zu},\n"
+      " \"still_render_ms\": %.1f,\n"
       " \"update_%zu_points_ms\": {\"mean\": %.2f, \"p95\": %.2f, \"max\": %.2f},\n"
       " \"fill_to_1M_s\": %.2f}\n",
       view.cloudPoints(), RendererName(window).c_str(), frames.mean_ms, frames.p95_ms,
-      frames.max_ms, frame_ms.size(), kPerUpdate, updates.mean_ms, updates.p95_ms, updates.max_ms,
-      fill_s);
+      frames.max_ms, frame_ms.size(), still_ms, kPerUpdate, updates.mean_ms, updates.p95_ms,
+      updates.max_ms, fill_s);
   return 0;
 }

@@ -2,7 +2,10 @@
 // a 1 fps detail, the 3D map holding a large cloud — for --seconds S (default 10). Every turn of
 // the event loop repaints both windows and the 3D map, and its time is a frame; every 250 ms a key
 // press is posted and the time until the keyboard teleop emits its command is the input-to-command
-// latency. Prints JSON. Needs a display (xvfb-run -a -s "-screen 0 1280x1024x24"); not a test.
+// latency. Every frame follows a change, so above MapView3D::kFullDetailMaxPoints the map draws
+// its thinned cloud, as while the view moves; one render of the whole cloud (the view standing
+// still) is timed at the end. Prints JSON. Needs a display (xvfb-run -a -s "-screen 0
+// 1280x1024x24"); not a test.
 //   kestrel-ocu-gui-bench [--points N (default 1000000)] [--seconds S]
 
 #include <QVTKOpenGLNativeWidget.h>
