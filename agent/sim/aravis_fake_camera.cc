@@ -345,6 +345,9 @@ struct AravisFakeCamera::Impl {
       }
     }
     waiting = false;
+    // A frame already due at entry skipped the loop: its settings may have changed since the fake
+    // read them.
+    if (!stale && StaleLocked(request)) stale = true;
     if (closed) {
       lock.unlock();
       Blank(buffer, out, bytes, Time{}, "");
