@@ -198,7 +198,7 @@ struct AravisFakeCamera::Impl {
   Time switch_start{};
   const Duration period = Seconds(1.0 / options.frame_rate_hz);
   bool has_served_end = false;
-  Time served_end{}, served_start{};  // exposure end and start of the last frame rendered
+  Time served_end{};  // exposure end of the last frame rendered
 
   static void Fill(ArvBuffer* buffer, void* data, guint32 exposure_us, guint32 gain,
                    ArvPixelFormat format) {
@@ -354,18 +354,15 @@ struct AravisFakeCamera::Impl {
       return;
     }
     if (stale) {
-      // Never exposed with the settings being written: stamped with the last exposure served (or
-      // when the switch began), before the driver's change, so that its "exposed before the
-      // change" rule drops it even when only the exposure or gain differ.
-      const Time t = switch_pending ? switch_start : served_start;
+      // Never exposed: stamped at time zero, before any change the driver makes, so that its
+      // "exposed before the change" rule drops it whatever the settings it carries.
       lock.unlock();
-      Blank(buffer, out, bytes, t, "");
+      Blank(buffer, out, bytes, Time{}, "");
       return;
     }
     switch_pending = false;
     served = request;
     served_end = due;
-    served_start = due - exposure;
     has_served_end = true;
     const CameraMountState a = StateAt(due - exposure);
     const CameraMountState b = StateAt(due);

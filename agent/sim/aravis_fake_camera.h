@@ -24,7 +24,7 @@
 //   format, exposure) differ from the last frame served, the frame is held until the profile's
 //   switch time (0.17 s to detail, 0.19 s to overview) after the change plus one exposure. A
 //   frame whose settings are already stale while it waits (the driver is still writing
-//   registers) is served black and stamped before the change: drop frames whose region or format
+//   registers) is served black and stamped at time zero: drop frames whose region or format
 //   is not what was set, or whose timestamp precedes the change (STACK.md).
 //   IdleBeyond tells the twin when every frame due has been served, so that it can wait for the
 //   driver to take them before advancing (the agent's camera lockstep, docs/camera.md).
