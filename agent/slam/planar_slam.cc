@@ -60,7 +60,7 @@ bool ParsePlanarSlamOptions(const YAML::Node& section, config::YamlChecker* chec
       {"particles", "proposal", "resample_ess_fraction", "insert_distance_m", "insert_angle_deg",
        "point_spacing_m", "refine_max_points", "refresh_after_scans", "degraded_match_score",
        "degraded_ess_fraction", "lost_after_scans", "layer_height_m", "layer_hysteresis_m", "lines",
-       "walls", "grid", "matcher"});
+       "walls", "grid", "matcher", "recent_scans", "recent_min_score"});
   checker->IntegerIn(section, "particles", w, 1, 1000, &o.particles);
   std::string proposal = o.proposal == Proposal::kImu ? "imu" : "scan_match";
   if (checker->Choice(section, "proposal", w, {"imu", "scan_match"}, &proposal))
@@ -78,6 +78,8 @@ bool ParsePlanarSlamOptions(const YAML::Node& section, config::YamlChecker* chec
   checker->IntegerIn(section, "lost_after_scans", w, 1, 100000, &o.lost_after_scans);
   checker->NumberIn(section, "layer_height_m", w, 0, 1000, &o.layer_height_m);
   checker->NumberIn(section, "layer_hysteresis_m", w, 0, 100, &o.layer_hysteresis_m);
+  checker->IntegerIn(section, "recent_scans", w, 0, 100, &o.recent_scans);
+  checker->NumberIn(section, "recent_min_score", w, 0, 1, &o.recent_min_score);
   if (const YAML::Node l = section["lines"]) ParseLineExtractionOptions(l, checker, &o.lines);
   if (const YAML::Node s = section["walls"]) {
     const std::string ws = w + ".walls";
@@ -168,8 +170,18 @@ struct PlanarSlam::Particle {
   std::map<int, ParkedLayer> parked;
 };
 
+namespace {
+ScanMatcherOptions WithoutFreePenalty(ScanMatcherOptions o) {
+  o.search_free_penalty = 0;
+  return o;
+}
+}  // namespace
+
 PlanarSlam::PlanarSlam(const PlanarSlamOptions& options, uint64_t seed)
-    : options_(options), matcher_(options.matcher), rng_(seed) {
+    : options_(options),
+      matcher_(options.matcher),
+      rng_(seed),
+      recent_matcher_(WithoutFreePenalty(options.matcher)) {
   particles_.assign(static_cast<size_t>(std::max(1, options_.particles)), Particle(options_.grid));
 }
 
@@ -382,6 +394,38 @@ int PlanarSlam::UpdateParticle(Particle* k, const std::vector<LineFeature>& line
   return associated;
 }
 
+void PlanarSlam::RememberScan(const Pose2D& world_T_body,
+                              const std::vector<Eigen::Vector2d>& points) {
+  if (options_.recent_scans <= 0) return;
+  recent_.push_back({world_T_body, points});
+  while (static_cast<int>(recent_.size()) > options_.recent_scans) recent_.pop_front();
+}
+
+std::optional<MotionPrior> PlanarSlam::MotionFromRecentScans(
+    const std::vector<Eigen::Vector2d>& points, const MotionPrior& prior) const {
+  if (recent_.empty()) return std::nullopt;
+  OccupancyGrid recent(options_.grid);
+  for (const RecentScan& r : recent_) {
+    std::vector<Eigen::Vector2d> ends(r.points.size());
+    for (size_t i = 0; i < r.points.size(); ++i) ends[i] = r.world_T_body * r.points[i];
+    recent.InsertRays(r.world_T_body.translation, ends, std::vector<uint8_t>(ends.size(), 1));
+  }
+  const ScanMatcherOptions& mo = options_.matcher;
+  const Pose2D& from = recent_.back().world_T_body;
+  const Eigen::Matrix3d c = RotateCovariance(prior.covariance, from.yaw_rad);
+  const double window_m = std::min(mo.max_search_m, 3 * std::sqrt(std::max(c(0, 0), c(1, 1))));
+  const double window_rad = std::min(mo.max_search_rad, 3 * std::sqrt(c(2, 2)));
+  const ScanMatch m =
+      recent_matcher_.Search(recent, points, from * prior.delta, window_m, window_rad, &c);
+  if (m.score < options_.recent_min_score) return std::nullopt;
+  MotionPrior motion;
+  motion.delta = from.Inverse() * m.world_T_body;
+  // The match's spread in the body frame, with a floor: it is one scan against a few.
+  motion.covariance = RotateCovariance(m.covariance, -m.world_T_body.yaw_rad);
+  motion.covariance.diagonal() += Eigen::Vector3d(0.05 * 0.05, 0.05 * 0.05, 0.035 * 0.035);
+  return motion;
+}
+
 void PlanarSlam::Resample() {
   // Low-variance sampling (Thrun et al., Probabilistic Robotics, table 4.4).
   const size_t n = particles_.size();
@@ -490,6 +534,7 @@ SlamUpdate PlanarSlam::Update(const drivers::RangeScan& scan, const MotionPrior&
     out.health = SlamHealth();
     out.health.effective_sample_size = static_cast<double>(particles_.size());
     Estimate(&out);
+    RememberScan(out.world_T_body, points);
     last_ = out;
     return out;
   }
@@ -505,6 +550,7 @@ SlamUpdate PlanarSlam::Update(const drivers::RangeScan& scan, const MotionPrior&
   // The best particle's refinement from its prediction, when the tight-prior check made it and
   // nothing changed the start or the prior since: its own update reuses it.
   std::optional<ScanMatch> best_refined;
+  bool from_recent_scans = false;
   if (options_.proposal == Proposal::kScanMatch && particles_[best_].inserted) {
     const Particle& b = particles_[best_];
     const ScanMatcherOptions& mo = options_.matcher;
@@ -514,7 +560,9 @@ SlamUpdate PlanarSlam::Update(const drivers::RangeScan& scan, const MotionPrior&
     const Pose2D predicted = b.pose * prior.delta;
     ScanMatch m;
     bool widen = false;
-    if (window_m > mo.refine_only_below_m || window_rad > mo.refine_only_below_rad) {
+    const bool searched =
+        window_m > mo.refine_only_below_m || window_rad > mo.refine_only_below_rad;
+    if (searched) {
       m = matcher_.Search(b.grid, points, predicted, window_m, window_rad, &c);
       // A match on the window's edge, or none, says the motion left the prior's window.
       const Eigen::Vector3d d = Difference(m.world_T_body, predicted);
@@ -541,6 +589,15 @@ SlamUpdate PlanarSlam::Update(const drivers::RangeScan& scan, const MotionPrior&
         correction = predicted.Inverse() * wide.world_T_body;
         use_correction = true;
         used_prior.covariance = wide_c;
+        best_refined.reset();
+      }
+    }
+    // Nothing in the map fits a wide prior (no inertial prediction): the motion matched against
+    // the last scans is the prior. A tight prior is better than that match; it is kept.
+    if (searched && !use_correction) {
+      if (const std::optional<MotionPrior> motion = MotionFromRecentScans(points, used_prior)) {
+        used_prior = *motion;
+        from_recent_scans = true;
         best_refined.reset();
       }
     }
@@ -579,10 +636,12 @@ SlamUpdate PlanarSlam::Update(const drivers::RangeScan& scan, const MotionPrior&
   // overestimate it would write more often, see more of what lies ahead in their maps, score
   // higher and win the resampling: the estimate would run ahead along a corridor.
   // A scan the best match does not explain rests on the prior alone: written, it would corrupt the
-  // map. One explained only in part, scan after scan, means the map is stale here (another floor's
-  // walls seen through an opening): writing it every refresh_after_scans lets the map follow.
+  // map (unless the recent scans measured the motion: then it maps the new room). One explained
+  // only in part, scan after scan, means the map is stale here (another floor's walls seen through
+  // an opening): writing it every refresh_after_scans lets the map follow.
   const bool matching = options_.proposal == Proposal::kScanMatch;
-  const bool explained = !matching || scores[best] >= options_.matcher.min_score;
+  const bool explained =
+      !matching || scores[best] >= options_.matcher.min_score || from_recent_scans;
   const bool stale = matching && scores[best] < options_.degraded_match_score;
   ++scans_since_insert_;
   const Eigen::Vector3d moved = Difference(out.world_T_body, last_insert_);
@@ -610,6 +669,7 @@ SlamUpdate PlanarSlam::Update(const drivers::RangeScan& scan, const MotionPrior&
   }
   out.used = true;
   out.landmarks = static_cast<int>(particles_[best_].walls.size());
+  RememberScan(out.world_T_body, points);
 
   // Health: a poor match (where matching applies) or a collapsed particle set.
   std::string reason;

@@ -6,7 +6,9 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <deque>
 #include <memory>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
@@ -83,6 +85,14 @@ struct PlanarSlamOptions {
   double layer_hysteresis_m = 0.25;
   double degraded_ess_fraction = 0.15;
   int lost_after_scans = 20;
+  // Where the map explains nothing (a room entered for the first time: most of the scan falls
+  // where the map is unknown, or where beams through the doorway saw free space), the scan is
+  // matched against the last this many scans alone, and that motion is the particles' prior: a
+  // scan-matching odometry until the map catches up. 0: the prior alone.
+  int recent_scans = 3;
+  // A scan against a few scans scores lower than against a map: that match is taken from this
+  // score (mean surface likelihood; the search's own floor is matcher.min_score / 2).
+  double recent_min_score = 0.1;
 };
 
 // Reads the `slam:` section of a config into *out, validated; false and errors in the checker.
@@ -149,6 +159,13 @@ class PlanarSlam {
                      const std::vector<Eigen::Vector2d>& refine_points, const MotionPrior& prior,
                      const geometry::Pose2D* correction, const ScanMatch* refined,
                      double* match_score);
+  // The motion since the last estimate by matching points against the recent scans alone, within
+  // the window of prior; nullopt when they do not fit.
+  std::optional<MotionPrior> MotionFromRecentScans(const std::vector<Eigen::Vector2d>& points,
+                                                   const MotionPrior& prior) const;
+  // Keeps the scan's points at the estimate among the recent scans.
+  void RememberScan(const geometry::Pose2D& world_T_body,
+                    const std::vector<Eigen::Vector2d>& points);
   void Resample();
   // Switches the particles' grids to the layer of altitude_m (layer_height_m).
   void SelectLayer(double altitude_m);
@@ -158,6 +175,14 @@ class PlanarSlam {
   const ScanMatcher matcher_;
   std::mt19937_64 rng_;
   std::vector<Particle> particles_;
+  // The last recent_scans used scans (points in the body frame) at their estimates.
+  struct RecentScan {
+    geometry::Pose2D world_T_body;
+    std::vector<Eigen::Vector2d> points;
+  };
+  std::deque<RecentScan> recent_;
+  // Matches against the recent scans: without the free-space penalty, since they cleared it.
+  const ScanMatcher recent_matcher_;
   int best_ = 0;
   bool have_layer_ = false;
   int layer_ = 0;

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 #include <yaml-cpp/yaml.h>
 
+#include <cstdio>
+
 #include "agent/slam/testing/synthetic_scan.h"
 #include "shared/config/yaml_checker.h"
 
@@ -194,6 +196,61 @@ TEST(PlanarSlamTest, AlongACorridorTheMotionIsKept) {
   // The twin's flight lost 2 % along its corridor: here less than 0.3 %.
   EXPECT_NEAR(u.world_T_body.translation.x(), travelled_m, 0.003 * travelled_m);
   EXPECT_NEAR(u.world_T_body.translation.y(), 0, 0.03);
+}
+
+// Through a narrow doorway into a room the map has not seen, scans a metre and 3.5 s apart and no
+// inertial prior (the Intel log's scan 761): the map explains almost nothing of the room, and the
+// still prior alone would leave the estimate at the door. The last scans, which saw the room
+// through the door, measure the motion.
+double DoorwayError(int recent_scans) {
+  PlanarSlamOptions o;
+  o.particles = 10;
+  o.recent_scans = recent_scans;
+  PlanarSlam slam(o, 3);
+  std::mt19937_64 rng(4);
+  testing::ScanGeometry g;  // the Intel log's SICK: 180 beams, 1° apart
+  g.beams = 180;
+  g.angle_min_rad = -M_PI / 2;
+  g.angle_increment_rad = M_PI / 180;
+  // A hall (x < 0), a 1 m wide, 4 m long passage, a furnished room beyond it, of which the hall
+  // sees only a strip of the far wall through the passage.
+  std::vector<geometry::Segment2D> world = {
+      {{-6, -3}, {0, -3}},  {{0, -3}, {0, -0.5}}, {{0, -0.5}, {4, -0.5}}, {{4, -0.5}, {4, -4}},
+      {{4, -4}, {10, -4}},  {{10, -4}, {10, 4}},  {{10, 4}, {4, 4}},      {{4, 4}, {4, 0.5}},
+      {{4, 0.5}, {0, 0.5}}, {{0, 0.5}, {0, 3}},   {{0, 3}, {-6, 3}},      {{-6, 3}, {-6, -3}}};
+  for (const auto& box : {testing::Room(6, -2.5, 7, -1.8), testing::Room(7.5, 1.5, 8.5, 2.2),
+                          testing::Room(5.2, 2.6, 5.8, 3.4)})
+    world.insert(world.end(), box.begin(), box.end());
+  // Chairs' legs: beams through the passage pass between them and clear the cells their
+  // returns later fall in, so that the map's free space argues against the true pose.
+  for (double x = 5.5; x < 9; x += 0.6) {
+    for (double y : {-1.2, -0.8, 0.8, 1.2}) {
+      const auto leg = testing::Room(x, y, x + 0.05, y + 0.05);
+      world.insert(world.end(), leg.begin(), leg.end());
+    }
+  }
+  // Turning on the spot in the hall to map it (15° a scan), then through the passage, 1 m a scan.
+  std::vector<Pose2D> path;
+  for (int i = 0; i <= 12; ++i) path.push_back(P(-2, 0, M_PI / 2 - i * M_PI / 12));
+  for (int i = 1; i <= 6; ++i) path.push_back(P(-2, 0, -M_PI / 2 + i * M_PI / 12));
+  for (double x = -1; x <= 7.01; x += 1) path.push_back(P(x, 0, 0));
+  double error = 0;
+  for (size_t i = 0; i < path.size(); ++i) {
+    const MotionPrior prior = UnknownMotion(3.5, 1.0, M_PI / 3);
+    const SlamUpdate u = slam.Update(testing::Scan(world, path[i], g, 0.01, &rng), prior);
+    const Pose2D truth = path[0].Inverse() * path[i];
+    error = std::max(error, (u.world_T_body.translation - truth.translation).norm());
+  }
+  return error;
+}
+
+TEST(PlanarSlamTest, ARoomEnteredForTheFirstTimeIsTrackedByTheRecentScans) {
+  const double with_recent = DoorwayError(3);
+  const double prior_only = DoorwayError(0);
+  std::printf("doorway: worst error %.3f m with the recent scans, %.3f m with the prior alone\n",
+              with_recent, prior_only);
+  EXPECT_LT(with_recent, 0.1);
+  EXPECT_GT(prior_only, 0.5);  // the case is a real one: without the fallback it is lost
 }
 
 // Two floors of different plan, one above the other: the vehicle hovers on the lower, climbs to
