@@ -97,7 +97,7 @@ RelationMetric EvaluateRelations(const std::vector<TimedPose>& poses,
   }
 
   RelationMetric metric;
-  std::vector<double> trans, rot, trans2, rot2;
+  std::vector<double> trans, rot, trans2, rot2, distinct_trans, distinct_rot;
   for (size_t k = 0; k < relations.size(); ++k) {
     const Relation& relation = relations[k];
     const int i1 = Nearest(times, relation.t1_s, options.max_time_difference_s);
@@ -111,6 +111,7 @@ RelationMetric EvaluateRelations(const std::vector<TimedPose>& poses,
     const geometry::Pose2D delta = world_T_1.Inverse() * world_T_2;
     RelationError e;
     e.relation = static_cast<int>(k);
+    e.same_pose = i1 == i2;
     e.trans_m = (delta.translation - relation.t1_T_t2.translation).norm();
     e.rot_deg =
         std::abs(geometry::NormalizeAngle(delta.yaw_rad - relation.t1_T_t2.yaw_rad)) * kDegPerRad;
@@ -119,12 +120,21 @@ RelationMetric EvaluateRelations(const std::vector<TimedPose>& poses,
     rot.push_back(e.rot_deg);
     trans2.push_back(e.trans_m * e.trans_m);
     rot2.push_back(e.rot_deg * e.rot_deg);
+    if (e.same_pose) {
+      ++metric.relations_same_pose;
+    } else {
+      distinct_trans.push_back(e.trans_m);
+      distinct_rot.push_back(e.rot_deg);
+    }
   }
   metric.relations_used = static_cast<int>(metric.errors.size());
   MeanAndSampleStd(trans, &metric.trans_mean_m, &metric.trans_std_m);
   MeanAndSampleStd(rot, &metric.rot_mean_deg, &metric.rot_std_deg);
   MeanAndSampleStd(trans2, &metric.trans2_mean_m2, &metric.trans2_std_m2);
   MeanAndSampleStd(rot2, &metric.rot2_mean_deg2, &metric.rot2_std_deg2);
+  double unused_std = 0;
+  MeanAndSampleStd(distinct_trans, &metric.distinct_trans_mean_m, &unused_std);
+  MeanAndSampleStd(distinct_rot, &metric.distinct_rot_mean_deg, &unused_std);
   return metric;
 }
 

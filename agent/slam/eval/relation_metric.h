@@ -46,7 +46,8 @@ struct RelationMetricOptions {
 
 // The error of one relation that had poses at both ends.
 struct RelationError {
-  int relation = 0;  // index into the relations
+  int relation = 0;        // index into the relations
+  bool same_pose = false;  // both ends took the same pose
   double trans_m = 0;
   double rot_deg = 0;
 };
@@ -64,6 +65,13 @@ struct RelationMetric {
   double trans2_std_m2 = 0;
   double rot2_mean_deg2 = 0;
   double rot2_std_deg2 = 0;
+  // Relations whose two ends took the same pose: δ is the identity there whatever the trajectory,
+  // so their error is the relation's own motion (in a subsampled log, such as intel.gfs.log, the
+  // relations of the full log that fall between two kept scans). The means over the others
+  // measure the trajectory alone.
+  int relations_same_pose = 0;
+  double distinct_trans_mean_m = 0;
+  double distinct_rot_mean_deg = 0;
   std::vector<RelationError> errors;  // one per used relation, in the relations' order
 };
 

@@ -149,6 +149,24 @@ TEST(RelationMetricTest, AppliesTheTimeOffsetAndAcceptsUnsortedPoses) {
   EXPECT_EQ(EvaluateRelations(poses, relations, {}).relations_skipped, 2);  // without the offset
 }
 
+TEST(RelationMetricTest, RelationsWhoseEndsTakeOnePoseAreCountedApart) {
+  // Poses at 0, 1 and 2 s; the relation 1.0 → 1.05 s takes the pose at 1 s at both ends, so its
+  // error is its own motion, 0.3 m and 10°, whatever the trajectory.
+  const std::vector<TimedPose> poses = {At(0, 0, 0, 0), At(1, 1, 0, 0), At(2, 2.1, 0, 0)};
+  const std::vector<Relation> relations = {Between(0, 1, 1, 0, 0), Between(1, 2, 1, 0, 0),
+                                           Between(1.0, 1.05, 0.3, 0, 10)};
+  const RelationMetric m = EvaluateRelations(poses, relations, {});
+  EXPECT_EQ(m.relations_used, 3);
+  EXPECT_EQ(m.relations_same_pose, 1);
+  ASSERT_EQ(m.errors.size(), 3u);
+  EXPECT_TRUE(m.errors[2].same_pose);
+  EXPECT_FALSE(m.errors[0].same_pose);
+  EXPECT_NEAR(m.trans_mean_m, (0 + 0.1 + 0.3) / 3, 1e-12);
+  EXPECT_NEAR(m.distinct_trans_mean_m, 0.05, 1e-12);
+  EXPECT_NEAR(m.rot_mean_deg, 10.0 / 3, 1e-9);
+  EXPECT_NEAR(m.distinct_rot_mean_deg, 0, 1e-9);
+}
+
 TEST(RelationMetricTest, StatisticsOfFewRelationsAreNaN) {
   const std::vector<TimedPose> poses = {At(0, 0, 0, 0), At(1, 1, 0, 0)};
   const RelationMetric one = EvaluateRelations(poses, {Between(0, 1, 1, 0, 0)}, {});
@@ -196,6 +214,10 @@ TEST(RelationMetricTest, TheIntelLogsCorrectedPosesScoreAbout13CmAnd3Point5Degre
   // The spread is large: a few relations are off by tens of degrees.
   EXPECT_NEAR(m.trans_std_m, 0.148, 0.01);
   EXPECT_NEAR(m.rot_std_deg, 7.5, 0.5);
+  // 52 relations fall between two kept scans; on the other 143 the stored poses score better.
+  EXPECT_EQ(m.relations_same_pose, 52);
+  EXPECT_NEAR(m.distinct_trans_mean_m, 0.074, 0.005);
+  EXPECT_NEAR(m.distinct_rot_mean_deg, 2.2, 0.2);
 }
 
 }  // namespace

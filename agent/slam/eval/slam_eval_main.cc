@@ -422,8 +422,10 @@ int Run(const Args& args) {
   j["relation_problems"] = relation_problems.size();
   j["time_offset_s"] = args.time_offset_s;
   const char* const kMetricFields[] = {
-      "relations_used", "relations_skipped", "trans_mean_m",  "trans_std_m",    "rot_mean_deg",
-      "rot_std_deg",    "trans2_mean_m2",    "trans2_std_m2", "rot2_mean_deg2", "rot2_std_deg2"};
+      "relations_used",       "relations_skipped", "trans_mean_m",        "trans_std_m",
+      "rot_mean_deg",         "rot_std_deg",       "trans2_mean_m2",      "trans2_std_m2",
+      "rot2_mean_deg2",       "rot2_std_deg2",     "relations_same_pose", "distinct_trans_mean_m",
+      "distinct_rot_mean_deg"};
   if (args.relations_path.empty()) {
     for (const char* field : kMetricFields) j[field] = nullptr;
   } else {
@@ -440,6 +442,9 @@ int Run(const Args& args) {
     j["trans2_std_m2"] = NumberOrNull(m.trans2_std_m2);
     j["rot2_mean_deg2"] = NumberOrNull(m.rot2_mean_deg2);
     j["rot2_std_deg2"] = NumberOrNull(m.rot2_std_deg2);
+    j["relations_same_pose"] = m.relations_same_pose;
+    j["distinct_trans_mean_m"] = NumberOrNull(m.distinct_trans_mean_m);
+    j["distinct_rot_mean_deg"] = NumberOrNull(m.distinct_rot_mean_deg);
   }
   j["wall_s"] = wall_s;
   j["ms_per_scan"] = 1000 * wall_s / static_cast<double>(scans.size());
