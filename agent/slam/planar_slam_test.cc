@@ -306,6 +306,7 @@ TEST(PlanarSlamTest, EachFloorKeepsItsMap) {
 TEST(PlanarSlamTest, OptionsParseAndRejectUnknownKeys) {
   const YAML::Node good = YAML::Load(
       "slam: {particles: 12, proposal: imu, refresh_after_scans: 0, layer_height_m: 2, "
+      "recent_scans: 5, recent_min_score: 0.15, "
       "matcher: {max_search_deg: 30, "
       "converged_step_m: 0.002, converged_step_deg: 0.1, search_free_penalty: 0.5, "
       "search_sigma_m: 0.1, search_normal_bins: 8}, grid: {max_grazing_gap_m: 0.5}}");
@@ -323,6 +324,8 @@ TEST(PlanarSlamTest, OptionsParseAndRejectUnknownKeys) {
   EXPECT_DOUBLE_EQ(o.matcher.search_sigma_m, 0.1);
   EXPECT_DOUBLE_EQ(o.grid.max_grazing_gap_m, 0.5);
   EXPECT_EQ(o.matcher.search_normal_bins, 8);
+  EXPECT_EQ(o.recent_scans, 5);
+  EXPECT_DOUBLE_EQ(o.recent_min_score, 0.15);
   const YAML::Node bad = YAML::Load("slam: {particle: 12}");
   config::YamlChecker c2("test.yaml");
   PlanarSlamOptions o2;
