@@ -420,8 +420,9 @@ std::optional<MotionPrior> PlanarSlam::MotionFromRecentScans(
   if (m.score < options_.recent_min_score) return std::nullopt;
   MotionPrior motion;
   motion.delta = from.Inverse() * m.world_T_body;
-  // The match's spread in the body frame, with a floor: it is one scan against a few.
-  motion.covariance = RotateCovariance(m.covariance, -m.world_T_body.yaw_rad);
+  // The match's spread in the frame of the pose it moved from (as a prior's is), with a floor:
+  // it is one scan against a few.
+  motion.covariance = RotateCovariance(m.covariance, -from.yaw_rad);
   motion.covariance.diagonal() += Eigen::Vector3d(0.05 * 0.05, 0.05 * 0.05, 0.035 * 0.035);
   return motion;
 }
