@@ -1,8 +1,37 @@
-# Runs kestrel-slam-eval on the Intel excerpt (tests/data/laser/intel_excerpt.log): it must print one
-# JSON object with the documented fields, score relations written here, count a malformed line, write
-# its poses and map, and exit 2 on a bad flag and 1 on a missing log.
+# Runs kestrel-slam-eval on an excerpt of the Intel log: it must print one JSON object with the
+# documented fields, score relations written here, count a malformed line, write its poses and map,
+# and exit 2 on a bad flag and 1 on a missing log.
 # cmake -DEVAL=<kestrel-slam-eval> -DSOURCE=<source dir> -DWORK=<dir> -P slam_eval_e2e.cmake
-set(log ${SOURCE}/tests/data/laser/intel_excerpt.log)
+# The excerpt is cut here from ../shared (never copied into the repository): the first 10 FLASER
+# lines of intel.gfs.log, each with the ODOM line before it and the ODOM and NEFF lines after it.
+set(shared_log ${SOURCE}/../shared/data/laser/intel.gfs.log)
+if(NOT EXISTS ${shared_log})
+  message(FATAL_ERROR "the Intel log is not at ${shared_log}")
+endif()
+file(STRINGS ${shared_log} lines)
+list(LENGTH lines line_count)
+string(CONCAT excerpt "# Excerpt of ../shared/data/laser/intel.gfs.log (Radish, Intel Research Lab; "
+       "corrected by GMapping):\n# its first 10 FLASER lines, each with the ODOM before and the "
+       "ODOM and NEFF after.\n")
+set(scans 0)
+math(EXPR last "${line_count} - 1")
+foreach(i RANGE 1 ${last})
+  if(scans EQUAL 10)
+    break()
+  endif()
+  list(GET lines ${i} line)
+  if(line MATCHES "^FLASER ")
+    math(EXPR from "${i} - 1")
+    math(EXPR to "${i} + 2")
+    foreach(j RANGE ${from} ${to})
+      list(GET lines ${j} piece)
+      string(APPEND excerpt "${piece}\n")
+    endforeach()
+    math(EXPR scans "${scans} + 1")
+  endif()
+endforeach()
+set(log ${WORK}/intel_excerpt.log)
+file(WRITE ${log} "${excerpt}")
 # Three relations: two between scans of the excerpt (32.9068 s, 35.1051 s, 36.46 s), one without a
 # scan within 0.1 s (40.0 s), and one malformed line.
 file(WRITE ${WORK}/excerpt.relations

@@ -6,6 +6,8 @@
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
+#include <string>
+#include <vector>
 
 namespace kestrel::agent::slam::eval {
 namespace {
@@ -208,11 +210,29 @@ TEST(CarmenLogTest, MaxRangeAndInvalidRangesBecomeNoReturn) {
   EXPECT_NEAR(static_cast<double>(out.time.count()), 1134864629895182000.0, 1000.0);
 }
 
-TEST(CarmenLogTest, ReadsTheIntelExcerpt) {
+// An excerpt of ../shared/data/laser/intel.gfs.log, read by path (never copied into the
+// repository): two comment lines, then its first 10 FLASER lines, each with the ODOM line before it
+// and the ODOM and NEFF lines after it. Empty when the data set is not there.
+std::string IntelExcerpt() {
   const char* dir = std::getenv("KESTREL_SOURCE_DIR");
-  const std::string path = std::string(dir ? dir : ".") + "/tests/data/laser/intel_excerpt.log";
-  std::ifstream in(path);
-  ASSERT_TRUE(in) << path;
+  std::ifstream log(std::string(dir ? dir : ".") + "/../shared/data/laser/intel.gfs.log");
+  if (!log) return "";
+  std::vector<std::string> lines;
+  for (std::string line; std::getline(log, line);) lines.push_back(line);
+  std::string out = "# Excerpt of the Intel log\n# (the first 10 scans with their neighbours)\n";
+  int scans = 0;
+  for (size_t i = 1; i + 2 < lines.size() && scans < 10; ++i) {
+    if (lines[i].rfind("FLASER ", 0) != 0) continue;
+    for (size_t j = i - 1; j <= i + 2; ++j) out += lines[j] + "\n";
+    ++scans;
+  }
+  return out;
+}
+
+TEST(CarmenLogTest, ReadsTheIntelExcerpt) {
+  const std::string excerpt = IntelExcerpt();
+  if (excerpt.empty()) GTEST_SKIP() << "no Intel data set beside the source";
+  std::istringstream in(excerpt);
   std::vector<CarmenScan> scans;
   std::vector<CarmenProblem> problems;
   const CarmenReadStats stats = ReadCarmenLog(in, &scans, &problems);
