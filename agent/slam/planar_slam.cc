@@ -8,6 +8,7 @@
 #include <map>
 #include <numeric>
 #include <optional>
+#include <utility>
 
 #include "shared/config/yaml_checker.h"
 
@@ -394,10 +395,17 @@ int PlanarSlam::UpdateParticle(Particle* k, const std::vector<LineFeature>& line
   return associated;
 }
 
-void PlanarSlam::RememberScan(const Pose2D& world_T_body,
-                              const std::vector<Eigen::Vector2d>& points) {
+namespace {
+// The correlative search's half-window: the prior's 3σ (world frame covariance c), capped.
+std::pair<double, double> SearchWindow(const Eigen::Matrix3d& c, const ScanMatcherOptions& mo) {
+  return {std::min(mo.max_search_m, 3 * std::sqrt(std::max(c(0, 0), c(1, 1)))),
+          std::min(mo.max_search_rad, 3 * std::sqrt(c(2, 2)))};
+}
+}  // namespace
+
+void PlanarSlam::RememberScan(const Pose2D& world_T_body, std::vector<Eigen::Vector2d> points) {
   if (options_.recent_scans <= 0) return;
-  recent_.push_back({world_T_body, points});
+  recent_.push_back({world_T_body, std::move(points)});
   while (static_cast<int>(recent_.size()) > options_.recent_scans) recent_.pop_front();
 }
 
@@ -413,8 +421,7 @@ std::optional<MotionPrior> PlanarSlam::MotionFromRecentScans(
   const ScanMatcherOptions& mo = options_.matcher;
   const Pose2D& from = recent_.back().world_T_body;
   const Eigen::Matrix3d c = RotateCovariance(prior.covariance, from.yaw_rad);
-  const double window_m = std::min(mo.max_search_m, 3 * std::sqrt(std::max(c(0, 0), c(1, 1))));
-  const double window_rad = std::min(mo.max_search_rad, 3 * std::sqrt(c(2, 2)));
+  const auto [window_m, window_rad] = SearchWindow(c, mo);
   const ScanMatch m =
       recent_matcher_.Search(recent, points, from * prior.delta, window_m, window_rad, &c);
   if (m.score < options_.recent_min_score) return std::nullopt;
@@ -487,7 +494,7 @@ SlamUpdate PlanarSlam::Update(const drivers::RangeScan& scan, const MotionPrior&
   SelectLayer(altitude_m);
   SlamUpdate out = last_;
   out.resampled = false;
-  const std::vector<Eigen::Vector2d> points = ScanPoints(scan, options_.point_spacing_m);
+  std::vector<Eigen::Vector2d> points = ScanPoints(scan, options_.point_spacing_m);
   std::vector<Eigen::Vector2d> refine_points;
   const size_t max_refine = static_cast<size_t>(std::max(0, options_.refine_max_points));
   if (max_refine == 0 || points.size() <= max_refine) {
@@ -535,7 +542,7 @@ SlamUpdate PlanarSlam::Update(const drivers::RangeScan& scan, const MotionPrior&
     out.health = SlamHealth();
     out.health.effective_sample_size = static_cast<double>(particles_.size());
     Estimate(&out);
-    RememberScan(out.world_T_body, points);
+    RememberScan(out.world_T_body, std::move(points));  // not used after this
     last_ = out;
     return out;
   }
@@ -556,8 +563,7 @@ SlamUpdate PlanarSlam::Update(const drivers::RangeScan& scan, const MotionPrior&
     const Particle& b = particles_[best_];
     const ScanMatcherOptions& mo = options_.matcher;
     const Eigen::Matrix3d c = RotateCovariance(prior.covariance, b.pose.yaw_rad);
-    const double window_m = std::min(mo.max_search_m, 3 * std::sqrt(std::max(c(0, 0), c(1, 1))));
-    const double window_rad = std::min(mo.max_search_rad, 3 * std::sqrt(c(2, 2)));
+    const auto [window_m, window_rad] = SearchWindow(c, mo);
     const Pose2D predicted = b.pose * prior.delta;
     ScanMatch m;
     bool widen = false;
@@ -670,7 +676,7 @@ SlamUpdate PlanarSlam::Update(const drivers::RangeScan& scan, const MotionPrior&
   }
   out.used = true;
   out.landmarks = static_cast<int>(particles_[best_].walls.size());
-  RememberScan(out.world_T_body, points);
+  RememberScan(out.world_T_body, std::move(points));  // not used after this
 
   // Health: a poor match (where matching applies) or a collapsed particle set.
   std::string reason;

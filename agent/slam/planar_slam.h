@@ -163,9 +163,8 @@ class PlanarSlam {
   // the window of prior; nullopt when they do not fit.
   std::optional<MotionPrior> MotionFromRecentScans(const std::vector<Eigen::Vector2d>& points,
                                                    const MotionPrior& prior) const;
-  // Keeps the scan's points at the estimate among the recent scans.
-  void RememberScan(const geometry::Pose2D& world_T_body,
-                    const std::vector<Eigen::Vector2d>& points);
+  // Keeps the scan's points at the estimate among the recent scans (moved in: no copy per scan).
+  void RememberScan(const geometry::Pose2D& world_T_body, std::vector<Eigen::Vector2d> points);
   void Resample();
   // Switches the particles' grids to the layer of altitude_m (layer_height_m).
   void SelectLayer(double altitude_m);
